@@ -1,0 +1,1 @@
+"""kicklab subcommands: one thin module per command."""

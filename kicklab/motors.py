@@ -1,0 +1,81 @@
+"""SimSpark hinge effectors (hingeeffector.cpp) and the agent-side angle controller.
+
+A command is a target angular velocity per joint that persists until the next
+command, clamped to the joint's max speed, realized with at most 10 N*m.  A
+command is applied ``command_delay`` cycles after it is given: SimSpark's
+pipeline is ``command_delay = 1``, so a command answering percept k first shows
+in percept k + 2 (40 ms).  ``0`` applies it to the very next step (k + 1).
+"""
+
+from __future__ import annotations
+
+from collections import deque
+
+import numpy as np
+
+from kicklab.robot import MAX_TORQUE, RobotSpec
+
+
+class HingeMotors:
+    """Persistent, clamped, delayed velocity targets for every hinge of one robot."""
+
+    def __init__(self, spec: RobotSpec, command_delay: int = 1) -> None:
+        if command_delay < 0:
+            raise ValueError("command_delay must be >= 0")
+        self.delay = command_delay
+        self.max_speed = np.array([j.max_speed for j in spec.joints])
+        self.lower = np.array([j.lower for j in spec.joints])
+        self.upper = np.array([j.upper for j in spec.joints])
+        self.forces = [MAX_TORQUE] * len(spec.joints)
+        self.velocity = np.zeros(len(spec.joints))
+        self._queue: deque[np.ndarray] = deque()
+        self._pending: np.ndarray | None = None
+
+    def reset(self, hold: bool = True) -> None:
+        """Forget queued commands; with ``hold`` every target velocity becomes 0."""
+        self._queue.clear()
+        self._pending = None
+        if hold:
+            self.velocity[:] = 0.0
+
+    def command(self, velocity: np.ndarray) -> None:
+        """Give this cycle's command: target velocities (rad/s; NaN = no message)."""
+        self._pending = np.asarray(velocity, dtype=float)
+
+    def realize(self, angles: np.ndarray | None) -> np.ndarray:
+        """Start of a cycle: apply the command now due; return the target velocities.
+
+        A joint takes a new value only while its angle is strictly inside its
+        limits (SimSpark's rule); otherwise its previous velocity stays.
+        """
+        if self._pending is not None:
+            self._queue.append(self._pending)
+            self._pending = None
+        if len(self._queue) > self.delay:
+            cmd = self._queue.popleft()
+            ok = ~np.isnan(cmd)
+            if angles is not None:
+                ok &= (angles > self.lower) & (angles < self.upper)
+            self.velocity[ok] = np.clip(cmd[ok], -self.max_speed[ok], self.max_speed[ok])
+        return self.velocity
+
+    def in_flight(self) -> np.ndarray:
+        """Velocities summed over the queued commands, each running one cycle before a new one."""
+        total = np.zeros_like(self.velocity)
+        last = self.velocity.copy()
+        for cmd in self._queue:
+            ok = ~np.isnan(cmd)
+            last[ok] = np.clip(cmd[ok], -self.max_speed[ok], self.max_speed[ok])
+            total += last
+        return total
+
+
+def angle_controller(target: np.ndarray, max_speed: np.ndarray, perceived: np.ndarray,
+                     in_flight: np.ndarray, dt: float, gain: float = 1.0) -> np.ndarray:
+    """Velocity that moves each joint toward ``target`` at most at ``max_speed`` (rad/s).
+
+    ``in_flight`` (rad/s summed over the queued cycles) predicts where the joint
+    will be when this command starts acting, compensating the pipeline delay.
+    """
+    predicted = perceived + in_flight * dt
+    return np.clip(gain * (target - predicted) / dt, -max_speed, max_speed)

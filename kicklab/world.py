@@ -1,0 +1,237 @@
+"""One PyBullet world with SimSpark's ground, ball, field and one robot.
+
+Every call goes through the world's own ``BulletClient``; the global pybullet
+connection is never used.  ``cycle()`` advances exactly one 20 ms SimSpark
+cycle as ``substeps`` equal physics steps.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field
+
+import numpy as np
+import pybullet
+from pybullet_utils.bullet_client import BulletClient
+
+from kicklab.ball import BallSpec, add_ball, add_ball_ground, apply_ball_drag
+from kicklab.motors import HingeMotors
+from kicklab.paths import urdf_path
+from kicklab.robot import RobotSpec
+from kicklab.sensors import Percept, SensorReader
+
+CYCLE = 0.02  #: SimSpark cycle, s
+GRAVITY = 9.81
+BEAM_HEIGHT = 0.4  #: torso centre height after a beam (AgentRadius), m
+FIELD_LENGTH, FIELD_WIDTH = 30.0, 20.0
+GOAL_WIDTH, GOAL_DEPTH, GOAL_HEIGHT = 2.1, 0.6, 0.8
+
+
+from kicklab.ball import BALL, GOALS, GROUND_BALL, GROUND_ROBOT, ROBOT  # noqa: E402,F401
+
+
+@dataclass(frozen=True)
+class PhysicsSettings:
+    """Stepping and solver settings; the defaults are the measured choice (BENCHMARKS.md)."""
+
+    substeps: int = 1
+    solver_iterations: int = 50
+    global_cfm: float = 1e-5  #: SimSpark's $physicsGlobalCFM
+    foot_friction: float = 1.0
+    #: soft foot/toe-ground contact, SimSpark soft ERP 0.4, CFM 1e-4 at 20 ms (0 = rigid)
+    foot_stiffness: float = 2.0e5
+    foot_damping: float = 6.0e3
+    command_delay: int = 1  #: physics cycles a command waits (SimSpark: 1 -> seen at k+2)
+    ball: BallSpec = field(default_factory=BallSpec)
+
+
+class World:
+    """Ground, ball, optional field and goals, one robot, SimSpark motors and sensors."""
+
+    def __init__(self, spec: RobotSpec, physics: PhysicsSettings | None = None,
+                 with_field: bool = False) -> None:
+        self.spec = spec
+        self.physics = physics or PhysicsSettings()
+        self.client = BulletClient(connection_mode=pybullet.DIRECT)
+        self._closed = False
+        self._setup_engine()
+        self.ground = self._add_grounds()
+        self.ball = self._add_ball()
+        self.robot = self._add_robot()
+        self.goals = self._add_goals() if with_field else []
+        if with_field:
+            self._add_field_lines()
+        self.joint_ids = [self._joint_index[j.effector] for j in spec.joints]
+        self.motors = HingeMotors(spec, self.physics.command_delay)
+        self.sensors = SensorReader(self)
+        self.time_cycles = 0
+
+    # --- construction -------------------------------------------------------------
+    def _setup_engine(self) -> None:
+        p, c = self.physics, self.client
+        c.setGravity(0, 0, -GRAVITY)
+        c.setTimeStep(CYCLE / p.substeps)
+        # Bullet's Dantzig LCP solver is, like ODE's dWorldStep, a direct solver:
+        # the iterative default lets loaded joints creep by degrees per second.
+        c.setPhysicsEngineParameter(numSolverIterations=p.solver_iterations,
+                                    constraintSolverType=pybullet.CONSTRAINT_SOLVER_LCP_DANTZIG,
+                                    globalCFM=p.global_cfm, minimumSolverIslandSize=1024,
+                                    restitutionVelocityThreshold=p.ball.bounce_velocity,
+                                    deterministicOverlappingPairs=1)
+
+    def _add_grounds(self) -> int:
+        """The plane the robot stands on; the ball gets its own (``kicklab.ball``)."""
+        c = self.client
+        shape = c.createCollisionShape(pybullet.GEOM_PLANE)
+        visual = c.createVisualShape(pybullet.GEOM_BOX, halfExtents=[40, 40, 0.0005],
+                                     visualFramePosition=[0, 0, -0.0006],
+                                     rgbaColor=[0.2, 0.55, 0.2, 1])
+        ground = c.createMultiBody(0, shape, visual)
+        c.setCollisionFilterGroupMask(ground, -1, GROUND_ROBOT, ROBOT)
+        c.changeDynamics(ground, -1, lateralFriction=self.physics.foot_friction, restitution=0.0)
+        self.ball_ground = add_ball_ground(c, self.physics.ball, shape)
+        return ground
+
+    def _add_ball(self) -> int:
+        return add_ball(self.client, self.physics.ball)
+
+    def _add_robot(self) -> int:
+        c = self.client
+        flags = pybullet.URDF_USE_INERTIA_FROM_FILE
+        robot = c.loadURDF(str(urdf_path(self.spec.urdf_file)), [0, 0, BEAM_HEIGHT], flags=flags)
+        self._joint_index, self.link_index = {}, {self.spec.torso: -1}
+        for i in range(c.getNumJoints(robot)):
+            info = c.getJointInfo(robot, i)
+            self._joint_index[info[1].decode()] = i
+            self.link_index[info[12].decode()] = i
+        c.changeDynamics(robot, -1, linearDamping=0.0, angularDamping=0.0)
+        for link in self.link_index.values():
+            c.setCollisionFilterGroupMask(robot, link, ROBOT, GROUND_ROBOT | BALL | GOALS)
+            c.changeDynamics(robot, link, lateralFriction=self.physics.foot_friction,
+                             restitution=1.0, jointDamping=0.0)
+        if self.physics.foot_stiffness > 0:
+            for s in self.spec.force_sensors:
+                c.changeDynamics(robot, self.link_index[s.body],
+                                 contactStiffness=self.physics.foot_stiffness,
+                                 contactDamping=self.physics.foot_damping)
+        return robot
+
+    def _box(self, half, pos, rgba, collide=True) -> int:
+        c = self.client
+        shape = c.createCollisionShape(pybullet.GEOM_BOX, halfExtents=half) if collide else -1
+        vis = c.createVisualShape(pybullet.GEOM_BOX, halfExtents=half, rgbaColor=rgba)
+        body = c.createMultiBody(0, shape, vis, basePosition=pos)
+        if collide:
+            c.setCollisionFilterGroupMask(body, -1, GOALS, ROBOT | BALL)
+            c.changeDynamics(body, -1, restitution=1.0)
+        return body
+
+    def _add_goals(self) -> list[int]:
+        """Goal posts, back walls and top plates at x = +-15 (simspark-nao.md section 9)."""
+        bodies, white = [], [0.95, 0.95, 0.95, 1]
+        for sx in (1, -1):
+            cx = sx * (FIELD_LENGTH / 2 + GOAL_DEPTH / 2)
+            for sy in (1, -1):
+                bodies.append(self._box([0.3, 0.02, 0.4], [cx, sy * 1.07, 0.4], white))
+            bodies.append(self._box([0.02, 1.05, 0.4], [sx * 15.58, 0, 0.4], [0.8, 0.8, 0.8, 1]))
+            bodies.append(self._box([0.3, 1.09, 0.02], [cx, 0, 0.82], white))
+        return bodies
+
+    def _add_field_lines(self) -> None:
+        """Visual-only white lines of the 30 x 20 m field (no physics)."""
+        w, hl, hw, line = [1, 1, 1, 1], FIELD_LENGTH / 2, FIELD_WIDTH / 2, 0.025
+        segments = [([hl, line, 0.001], [0, hw, 0]), ([hl, line, 0.001], [0, -hw, 0]),
+                    ([line, hw, 0.001], [hl, 0, 0]), ([line, hw, 0.001], [-hl, 0, 0]),
+                    ([line, hw, 0.001], [0, 0, 0])]
+        for sx in (1, -1):
+            segments += [([line, 3.0, 0.001], [sx * 13.2, 0, 0]),
+                         ([0.9, line, 0.001], [sx * 14.1, 3.0, 0]),
+                         ([0.9, line, 0.001], [sx * 14.1, -3.0, 0])]
+        for half, pos in segments:
+            self._box(half, pos, w, collide=False)
+        for k in range(24):
+            a = 2 * math.pi * k / 24
+            self._box([line, 0.26, 0.001], [2 * math.cos(a), 2 * math.sin(a), 0], w,
+                      collide=False)
+
+    # --- stepping -------------------------------------------------------------------
+    def cycle(self) -> Percept:
+        """Advance one 20 ms cycle: realize due commands, step physics, read the percept."""
+        velocities = self.motors.realize(self.sensors.last_angles)
+        self.client.setJointMotorControlArray(
+            self.robot, self.joint_ids, pybullet.VELOCITY_CONTROL,
+            targetVelocities=velocities, forces=self.motors.forces)
+        for _ in range(self.physics.substeps):
+            apply_ball_drag(self.client, self.ball, self.physics.ball)
+            self.client.stepSimulation()
+        self.time_cycles += 1
+        return self.sensors.read()
+
+    # --- placement --------------------------------------------------------------------
+    def beam(self, x: float, y: float, yaw_deg: float = 0.0,
+             rng: np.random.Generator | None = None, noise: bool = False) -> None:
+        """SimSpark's beam: torso centre to (x, y, 0.4), pure yaw, all velocities zeroed.
+
+        ``yaw_deg`` = 0 faces +x (the opponent goal).  With ``noise`` SimSpark's
+        beam noise is added: +-0.05 m in x and y, +-10 deg in yaw (uniform).
+        """
+        if noise:
+            rng = rng or np.random.default_rng()
+            x += 0.05 * rng.uniform(-1, 1)
+            y += 0.05 * rng.uniform(-1, 1)
+            yaw_deg += 10.0 * rng.uniform(-1, 1)
+        c = self.client
+        yaw = math.radians(yaw_deg) - math.pi / 2  # body +y is forward
+        c.resetBasePositionAndOrientation(self.robot, [x, y, BEAM_HEIGHT],
+                                          c.getQuaternionFromEuler([0, 0, yaw]))
+        c.resetBaseVelocity(self.robot, [0, 0, 0], [0, 0, 0])
+        angles = self.joint_angles()
+        for jid, a in zip(self.joint_ids, angles):
+            c.resetJointState(self.robot, jid, a, 0.0)
+        self.motors.reset(hold=True)
+        self.sensors.reset()
+
+    def set_pose(self, angles: np.ndarray) -> None:
+        """Set every joint angle (rad, spec order) with zero velocity (a trainer's move)."""
+        for jid, a in zip(self.joint_ids, angles):
+            self.client.resetJointState(self.robot, jid, float(a), 0.0)
+        self.motors.reset(hold=True)
+        self.sensors.reset()
+
+    def place_ball(self, x: float, y: float, z: float | None = None,
+                   velocity=(0.0, 0.0, 0.0), spin=(0.0, 0.0, 0.0)) -> None:
+        """Put the ball at (x, y, z) with a velocity and spin (trainer's ball command)."""
+        z = self.physics.ball.radius if z is None else z
+        self.client.resetBasePositionAndOrientation(self.ball, [x, y, z], [0, 0, 0, 1])
+        self.client.resetBaseVelocity(self.ball, list(velocity), list(spin))
+
+    def joint_angles(self) -> np.ndarray:
+        """True joint angles now, rad, spec order."""
+        states = self.client.getJointStates(self.robot, self.joint_ids)
+        return np.array([s[0] for s in states])
+
+    def ball_state(self) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """Ball position, linear velocity and angular velocity in the world frame."""
+        pos = self.client.getBasePositionAndOrientation(self.ball)[0]
+        v, w = self.client.getBaseVelocity(self.ball)
+        return np.array(pos), np.array(v), np.array(w)
+
+    def torso_pose(self) -> tuple[np.ndarray, np.ndarray]:
+        """Torso centre position and its rotation matrix (world from body)."""
+        pos, quat = self.client.getBasePositionAndOrientation(self.robot)
+        rot = np.array(self.client.getMatrixFromQuaternion(quat)).reshape(3, 3)
+        return np.array(pos), rot
+
+    def save_state(self) -> int:
+        """Snapshot the whole simulation in memory (PyBullet saveState)."""
+        return self.client.saveState()
+
+    def restore_state(self, state_id: int) -> None:
+        """Restore a snapshot taken by ``save_state``."""
+        self.client.restoreState(stateId=state_id)
+
+    def close(self) -> None:
+        """Disconnect; safe to call twice."""
+        if not self._closed:
+            self._closed = True
+            self.client.disconnect()

@@ -1,0 +1,1 @@
+"""Bundled URDF models (generated from kicklab.robot by kicklab.urdf)."""
