@@ -37,7 +37,7 @@ class Percept:
     joint_angles: np.ndarray  #: rad, spec order
     gyro: np.ndarray  #: deg/s, torso frame
     acc: np.ndarray  #: m/s^2, torso frame
-    torso_up: np.ndarray  #: torso z axis in world coordinates
+    torso_up: np.ndarray  #: the world up vector in the torso frame (0, 0, 1 when upright)
     ball_rel: np.ndarray  #: ball centre minus torso centre, torso frame, m
     frp: dict[str, ForceReading] = field(default_factory=dict)  #: only bodies in contact
 
@@ -80,7 +80,7 @@ class SensorReader:
         ball = np.array(c.getBasePositionAndOrientation(w.ball)[0])
         gyro = np.degrees(rot.T @ np.array(omega))
         return Percept(joint_angles=angles, gyro=gyro, acc=self._accelerometer(np.array(v), rot),
-                       torso_up=rot[:, 2].copy(), ball_rel=rot.T @ (ball - np.array(pos)),
+                       torso_up=rot[2, :].copy(), ball_rel=rot.T @ (ball - np.array(pos)),
                        frp=self._force_perceptors())
 
     def _accelerometer(self, v: np.ndarray, rot: np.ndarray) -> np.ndarray:
