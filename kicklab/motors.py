@@ -28,46 +28,50 @@ class HingeMotors:
         self.upper = np.array([j.upper for j in spec.joints])
         self.forces = [MAX_TORQUE] * len(spec.joints)
         self.velocity = np.zeros(len(spec.joints))
-        self._queue: deque[np.ndarray] = deque()
-        self._pending: np.ndarray | None = None
+        self._queue: deque[tuple[int, np.ndarray]] = deque()
+        self._tick = 0  #: cycles realized so far
 
     def reset(self, hold: bool = True) -> None:
         """Forget queued commands; with ``hold`` every target velocity becomes 0."""
         self._queue.clear()
-        self._pending = None
+        self._tick = 0
         if hold:
             self.velocity[:] = 0.0
 
     def command(self, velocity: np.ndarray) -> None:
         """Give this cycle's command: target velocities (rad/s; NaN = no message)."""
-        self._pending = np.asarray(velocity, dtype=float)
+        due = self._tick + 1 + self.delay
+        self._queue.append((due, np.asarray(velocity, dtype=float)))
 
     def realize(self, angles: np.ndarray | None) -> np.ndarray:
-        """Start of a cycle: apply the command now due; return the target velocities.
+        """Start of a cycle: apply the commands now due; return the target velocities.
 
         A joint takes a new value only while its angle is strictly inside its
         limits (SimSpark's rule); otherwise its previous velocity stays.
         """
-        if self._pending is not None:
-            self._queue.append(self._pending)
-            self._pending = None
-        if len(self._queue) > self.delay:
-            cmd = self._queue.popleft()
+        self._tick += 1
+        while self._queue and self._queue[0][0] <= self._tick:
+            cmd = self._queue.popleft()[1]
             ok = ~np.isnan(cmd)
             if angles is not None:
                 ok &= (angles > self.lower) & (angles < self.upper)
-            self.velocity[ok] = np.clip(cmd[ok], -self.max_speed[ok], self.max_speed[ok])
+            self.velocity[ok] = self._clip(cmd)[ok]
         return self.velocity
 
+    def _clip(self, cmd: np.ndarray) -> np.ndarray:
+        return np.clip(cmd, -self.max_speed, self.max_speed)
+
     def in_flight(self) -> np.ndarray:
-        """Velocities summed over the queued commands, each running one cycle before a new one."""
+        """Velocity summed over the cycles that run before a command given now takes effect."""
         total = np.zeros_like(self.velocity)
         last = self.velocity.copy()
-        for cmd in self._queue:
+        step = self._tick + 1
+        for due, cmd in self._queue:
+            total += last * max(0, due - step)
+            step = max(step, due)
             ok = ~np.isnan(cmd)
-            last[ok] = np.clip(cmd[ok], -self.max_speed[ok], self.max_speed[ok])
-            total += last
-        return total
+            last[ok] = self._clip(cmd)[ok]
+        return total + last * max(0, self._tick + 1 + self.delay - step)
 
 
 def angle_controller(target: np.ndarray, max_speed: np.ndarray, perceived: np.ndarray,

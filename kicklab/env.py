@@ -1,0 +1,178 @@
+"""The kick environment (gymnasium): one step = one 20 ms learning cycle of the kick.
+
+``reset`` runs the scenario up to the trigger and returns the first
+observation; each of the 18 ``step`` calls applies one action; the last step
+(or a fall) runs the recovery, predicts the ball end and pays the end reward.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field, replace
+
+import gymnasium as gym
+import numpy as np
+
+from kicklab.errors import KicklabError
+from kicklab.layout import ActionMap, ObservationBuilder, obs_fields
+from kicklab.rewards import (MULTIDIR_WEIGHTS, STRAIGHT_WEIGHTS, multidir_terms,
+                             straight_terms, total)
+from kicklab.robot import get_robot
+from kicklab.scenario import KickScenario, ScenarioParams, direction_deg
+from kicklab.world import CYCLE, PhysicsSettings, World
+
+TASKS = ("straight", "multidir")
+STRAIGHT_DIRECTION, STRAIGHT_DISTANCE = 0.0, 20.0
+MAX_RESET_TRIES = 20
+
+
+@dataclass(frozen=True)
+class TaskParams:
+    """Desired direction (deg, + = left) and distance (m) ranges of a task."""
+
+    name: str = "straight"
+    directions: tuple[float, float] = (-45.0, 45.0)
+    distances: tuple[float, float] = (3.0, 10.0)
+    weights: dict[str, float] = field(default_factory=dict)
+
+    def sample(self, rng: np.random.Generator) -> tuple[float, float]:
+        """(direction rad, distance m) for one episode."""
+        if self.name == "straight":
+            return STRAIGHT_DIRECTION, STRAIGHT_DISTANCE
+        return math.radians(rng.uniform(*self.directions)), float(rng.uniform(*self.distances))
+
+    def reward_weights(self) -> dict[str, float]:
+        """The weights of this task's reward terms."""
+        base = STRAIGHT_WEIGHTS if self.name == "straight" else MULTIDIR_WEIGHTS
+        return {**base, **self.weights}
+
+
+def check_task(name: str) -> str:
+    """The task name, or a KicklabError listing the valid ones."""
+    if name not in TASKS:
+        raise KicklabError(f"unknown task {name!r}; valid tasks: {', '.join(TASKS)}")
+    return name
+
+
+class KickEnv(gym.Env):
+    """Gymnasium env of the paper's kick: Table I observations, Table II actions."""
+
+    metadata = {"render_modes": ["rgb_array"], "render_fps": 50}
+
+    def __init__(self, robot: str = "naotoe", task: str = "straight",
+                 action_map: str = "centered", scenario: ScenarioParams | None = None,
+                 physics: PhysicsSettings | None = None, directions=(-45.0, 45.0),
+                 distances=(3.0, 10.0), reward_weights: dict[str, float] | None = None,
+                 with_field: bool = False, render_mode: str | None = None) -> None:
+        self.spec_robot = get_robot(robot)
+        self.task = TaskParams(check_task(task), tuple(directions), tuple(distances),
+                               dict(reward_weights or {}))
+        self.world = World(self.spec_robot, physics, with_field=with_field or bool(render_mode))
+        self.scenario = KickScenario(self.world, scenario)
+        self.obs_builder = ObservationBuilder(self.spec_robot)
+        self.actions = ActionMap(self.spec_robot, self.scenario.stand, action_map)
+        self.fields = obs_fields(self.spec_robot)
+        self.observation_space = gym.spaces.Box(-np.inf, np.inf, (self.obs_builder.size,),
+                                                np.float32)
+        self.action_space = gym.spaces.Box(-1.0, 1.0, (self.actions.size,), np.float32)
+        self.render_mode = render_mode
+        self._renderer = None
+        self._counter = 0
+        self._desired = (0.0, 0.0)
+        self._done = True
+
+    # --- gymnasium API -----------------------------------------------------------------
+    def reset(self, *, seed: int | None = None, options: dict | None = None):
+        """Run the scenario to the trigger; the first learning observation and info."""
+        super().reset(seed=seed)
+        for _ in range(MAX_RESET_TRIES):
+            self._desired = self.task.sample(self.np_random)
+            if self.scenario.reset(self.np_random):
+                break
+        else:
+            raise RuntimeError("the scenario never reached a kick trigger")
+        self.obs_builder.reset()
+        self._counter, self._done = 0, False
+        return self._get_obs(), {"desired_direction_deg": math.degrees(self._desired[0]),
+                                 "desired_distance": self._desired[1]}
+
+    def step(self, action):
+        """One learning cycle; reward only at the end (18 cycles or a fall)."""
+        if self._done:
+            raise RuntimeError("step() called on a finished episode; call reset()")
+        angles, speeds = self.actions.decode(action)
+        targets = self.scenario.stand.copy()
+        targets[self.actions.index] = angles
+        all_speeds = self.world.motors.max_speed.copy()
+        all_speeds[self.actions.index] = speeds
+        self.scenario.kick_cycle(targets, all_speeds)
+        self._counter += 1
+        fell = self.scenario.fallen()
+        if fell or self._counter >= self.scenario.params.kick_cycles:
+            return self._finish()
+        return self._get_obs(), 0.0, False, False, {}
+
+    def render(self):
+        """An RGB frame of the world (``render_mode="rgb_array"``)."""
+        if self.render_mode != "rgb_array":
+            return None
+        if self._renderer is None:
+            from kicklab.render import Renderer
+
+            self._renderer = Renderer(self.world)
+        return self._renderer.frame()
+
+    def close(self) -> None:
+        """Release the physics client; safe to call twice."""
+        self.world.close()
+
+    # --- internals -------------------------------------------------------------------------
+    def _get_obs(self) -> np.ndarray:
+        direction, distance = self._desired
+        counter = self._counter / self.scenario.params.kick_cycles
+        return self.obs_builder.build(self.scenario.percept, counter, direction, distance, CYCLE)
+
+    def _finish(self):
+        stable = self.scenario.recover()
+        end = self.scenario.kick_frame(self.scenario.ball_end())
+        terms = self._terms(end, stable)
+        reward = total(terms, self.task.reward_weights())
+        self._done = True
+        info = {"reward_terms": terms, "distance": float(np.hypot(*end)),
+                "direction_deg": direction_deg(end), "fell": stable < self.scenario.params.stable_cycles,
+                "stable_cycles": stable, "ball_end": end,
+                "desired_direction_deg": math.degrees(self._desired[0]),
+                "desired_distance": self._desired[1]}
+        return self._get_obs(), reward, True, False, info
+
+    def _terms(self, end: np.ndarray, stable: int) -> dict[str, float]:
+        if self.task.name == "straight":
+            return straight_terms(tuple(end), stable)
+        return multidir_terms(tuple(end), *self._desired, stable)
+
+
+ENV_IDS = {f"kicklab/{r}-{t}-v0": (robot, task)
+           for r, robot in (("NAOToe", "naotoe"), ("NAO", "nao"))
+           for t, task in (("Straight", "straight"), ("MultiDir", "multidir"))}
+
+
+def register_envs() -> None:
+    """Register the gymnasium ids kicklab/{NAOToe,NAO}-{Straight,MultiDir}-v0."""
+    for env_id, (robot, task) in ENV_IDS.items():
+        if env_id not in gym.registry:
+            gym.register(env_id, entry_point="kicklab.env:KickEnv",
+                         kwargs={"robot": robot, "task": task})
+
+
+def make_env(robot: str = "naotoe", task: str = "straight", with_field: bool = False,
+             **kwargs) -> KickEnv:
+    """A KickEnv; unknown robot or task names raise KicklabError listing the valid ones."""
+    return KickEnv(robot=robot, task=task, with_field=with_field, **kwargs)
+
+
+def with_scenario(params: ScenarioParams | None = None, **changes) -> ScenarioParams:
+    """ScenarioParams with some fields changed (e.g. ``start_x=(-0.2, -0.2)``)."""
+    return replace(params or ScenarioParams(), **changes)
+
+
+register_envs()

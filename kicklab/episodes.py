@@ -1,0 +1,48 @@
+"""Run whole kick episodes: one env, one kick, one seed -> one result row."""
+
+from __future__ import annotations
+
+from collections.abc import Callable
+from dataclasses import dataclass
+
+import numpy as np
+
+from kicklab.env import KickEnv
+from kicklab.kicks import Kick
+from kicklab.scenario import CycleInfo
+
+
+@dataclass
+class EpisodeResult:
+    """The outcome of one kick episode (ball end in the kick frame, m)."""
+
+    seed: int
+    distance: float
+    direction_deg: float
+    fell: bool
+    stable_cycles: int
+    ball_end: np.ndarray
+    reward: float
+    reward_terms: dict[str, float]
+    desired_direction_deg: float
+    desired_distance: float
+    start_offset: np.ndarray
+
+
+def run_episode(env: KickEnv, kick: Kick, seed: int,
+                on_cycle: Callable[[CycleInfo], None] | None = None) -> EpisodeResult:
+    """Reset ``env`` with ``seed``, let ``kick`` act for the learning cycles, return the result."""
+    env.scenario.hook = on_cycle
+    try:
+        obs, _ = env.reset(seed=seed)
+        start = env.world.torso_pose()[0][:2] - env.scenario.ball_start
+        kick.reset(env.actions)
+        cycle, done = 0, False
+        while not done:
+            obs, reward, done, _, info = env.step(kick.act(obs, cycle))
+            cycle += 1
+    finally:
+        env.scenario.hook = None
+    return EpisodeResult(seed, info["distance"], info["direction_deg"], info["fell"],
+                         info["stable_cycles"], info["ball_end"], reward, info["reward_terms"],
+                         info["desired_direction_deg"], info["desired_distance"], start)

@@ -1,0 +1,169 @@
+"""Kicks: anything that acts during the 18 learning cycles of the kick env.
+
+A ``Kick`` sees the env's observation each learning cycle and returns an
+action in the env's action space.  ``KeyframeKick`` is open loop: phases of
+(target angle, speed) per leg joint, each held for a number of cycles, read
+from a TOML file.  ``load_kick(ref, robot)`` takes a bundled name or a path.
+"""
+
+from __future__ import annotations
+
+import math
+import tomllib
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Protocol
+
+import numpy as np
+
+from kicklab.errors import KicklabError
+from kicklab.layout import ActionMap
+from kicklab.paths import data_path
+from kicklab.robot import RobotSpec, get_robot
+from kicklab.scenario import KICK_CYCLES
+
+
+class Kick(Protocol):
+    """Acts for the learning cycles of one kick."""
+
+    name: str
+    robot: str
+
+    def reset(self, actions: ActionMap) -> None:
+        """Start a new kick; ``actions`` is the env's action map."""
+
+    def act(self, obs: np.ndarray, cycle: int) -> np.ndarray:
+        """The action for learning cycle ``cycle`` (0-based) given the observation."""
+
+
+@dataclass(frozen=True)
+class Phase:
+    """Hold these joint targets (rad) at these speeds (rad/s) for ``cycles`` cycles."""
+
+    cycles: int
+    angles: dict[str, float]
+    speeds: dict[str, float]
+
+
+class KeyframeKick:
+    """An open-loop kick: a list of phases of leg-joint targets and speeds."""
+
+    def __init__(self, name: str, robot: str, phases: list[Phase], description: str = "") -> None:
+        self.name, self.robot, self.phases = name, robot, phases
+        self.description = description
+        self._schedule: list[tuple[np.ndarray, np.ndarray]] = []
+        self._actions: ActionMap | None = None
+
+    def reset(self, actions: ActionMap) -> None:
+        """Precompute the action of every learning cycle for this action map."""
+        spec = get_robot(self.robot)
+        leg = [spec.joints[i].effector for i in actions.index]
+        angles, speeds = actions.start.copy(), actions.max_speed.copy()
+        self._schedule = []
+        for phase in self.phases:
+            for k, eff in enumerate(leg):
+                angles[k] = phase.angles.get(eff, angles[k])
+                speeds[k] = phase.speeds.get(eff, speeds[k])
+            self._schedule += [actions.encode(angles, speeds)] * phase.cycles
+        while len(self._schedule) < KICK_CYCLES:
+            self._schedule.append(self._schedule[-1] if self._schedule
+                                  else actions.encode(angles, speeds))
+        self._actions = actions
+
+    def act(self, obs: np.ndarray, cycle: int) -> np.ndarray:
+        """The precomputed action of this cycle (the observation is ignored)."""
+        if self._actions is None:
+            raise RuntimeError("KeyframeKick.reset(actions) must be called first")
+        return self._schedule[min(cycle, len(self._schedule) - 1)]
+
+
+# --- the keyframe file format ------------------------------------------------------------
+def _fail(path: Path, where: str, why: str) -> KicklabError:
+    return KicklabError(f"{path.name}: {where}: {why}")
+
+
+def _number(path: Path, where: str, value) -> float:
+    if isinstance(value, bool) or not isinstance(value, (int, float)):
+        raise _fail(path, where, f"must be a number, got {value!r}")
+    return float(value)
+
+
+def _parse_joint(path: Path, where: str, spec: RobotSpec, eff: str, entry) -> tuple[float, float]:
+    try:
+        joint = spec.joint(eff)
+    except KeyError:
+        legs = ", ".join(j.effector for j in spec.leg_joints)
+        raise _fail(path, where, f"unknown leg joint {eff!r}; valid: {legs}") from None
+    if joint.group != "leg":
+        raise _fail(path, where, f"{eff!r} is not a leg joint")
+    if not isinstance(entry, dict) or set(entry) - {"angle", "speed"} or "angle" not in entry:
+        raise _fail(path, where, "must be a table {angle = deg, speed = rad/s}")
+    angle = _number(path, f"{where}.angle", entry["angle"])
+    if not joint.lower_deg <= angle <= joint.upper_deg:
+        raise _fail(path, f"{where}.angle", f"{angle} outside the joint range "
+                    f"{joint.lower_deg:g}..{joint.upper_deg:g} deg")
+    speed = _number(path, f"{where}.speed", entry.get("speed", joint.max_speed))
+    if not 0 < speed <= joint.max_speed + 1e-9:
+        raise _fail(path, f"{where}.speed", f"{speed} outside 0..{joint.max_speed:.4f} rad/s")
+    return math.radians(angle), speed
+
+
+def _parse_phase(path: Path, i: int, spec: RobotSpec, raw) -> Phase:
+    where = f"phase[{i}]"
+    if not isinstance(raw, dict) or set(raw) - {"cycles", "joints"}:
+        raise _fail(path, where, "must have exactly the keys 'cycles' and 'joints'")
+    if "cycles" not in raw:
+        raise _fail(path, where, "missing field 'cycles'")
+    cycles = raw["cycles"]
+    if isinstance(cycles, bool) or not isinstance(cycles, int) or cycles < 1:
+        raise _fail(path, f"{where}.cycles", f"must be a positive integer, got {cycles!r}")
+    joints = raw.get("joints", {})
+    if not isinstance(joints, dict):
+        raise _fail(path, f"{where}.joints", "must be a table of joints")
+    angles, speeds = {}, {}
+    for eff, entry in joints.items():
+        angles[eff], speeds[eff] = _parse_joint(path, f"{where}.joints.{eff}", spec, eff, entry)
+    return Phase(cycles, angles, speeds)
+
+
+def read_keyframe(path: str | Path) -> KeyframeKick:
+    """Load and validate a keyframe kick file; errors name the file and the field."""
+    path = Path(path)
+    try:
+        raw = tomllib.loads(path.read_text())
+    except OSError as exc:
+        raise KicklabError(f"cannot read kick file {path}: {exc.strerror}") from None
+    except tomllib.TOMLDecodeError as exc:
+        raise KicklabError(f"{path.name}: not valid TOML: {exc}") from None
+    for key in ("name", "robot", "phase"):
+        if key not in raw:
+            raise _fail(path, key, "missing field")
+    unknown = set(raw) - {"name", "robot", "description", "phase", "made_by"}
+    if unknown:
+        raise _fail(path, sorted(unknown)[0], "unknown field")
+    spec = get_robot(str(raw["robot"]))
+    if not isinstance(raw["phase"], list) or not raw["phase"]:
+        raise _fail(path, "phase", "must be a non-empty array of tables [[phase]]")
+    phases = [_parse_phase(path, i, spec, p) for i, p in enumerate(raw["phase"])]
+    total = sum(p.cycles for p in phases)
+    if total > KICK_CYCLES:
+        raise _fail(path, "phase", f"phases last {total} cycles; a kick has {KICK_CYCLES}")
+    return KeyframeKick(str(raw["name"]), spec.name, phases, str(raw.get("description", "")))
+
+
+def bundled_kicks() -> dict[str, Path]:
+    """Bundled kick name -> file."""
+    return {p.stem: p for p in sorted(data_path("kicks").glob("*.toml"))}
+
+
+def load_kick(ref: str, robot: str | None = None) -> Kick:
+    """A bundled kick by name or a kick file by path; checks it is for ``robot``."""
+    bundled = bundled_kicks()
+    path = bundled.get(ref) or Path(ref)
+    if ref not in bundled and not path.exists():
+        raise KicklabError(f"unknown kick {ref!r}: not a file; bundled kicks: "
+                           f"{', '.join(bundled) or '(none)'}")
+    kick = read_keyframe(path)
+    if robot is not None and kick.robot != get_robot(robot).name:
+        raise KicklabError(f"kick {kick.name!r} is for robot {kick.robot!r}, not {robot!r}")
+    return kick

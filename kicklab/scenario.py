@@ -1,0 +1,165 @@
+"""The paper's training scenario (section IV-D) around one kick.
+
+reset: beam into a rectangle behind the ball, a few init cycles in the stand
+pose, step in place for about 1 s, then wait for the trigger: the right
+foot's force first reappearing after >= 5 cycles without force.  kick: 18
+learning cycles driven from outside.  finish: step in place until 88 cycles
+after the trigger (stop early on a fall), then the ball's end, 8 s later.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Callable
+from dataclasses import dataclass
+
+import numpy as np
+
+from kicklab import ball as ballmodel
+from kicklab.agent import AngleAgent
+from kicklab.gait import GaitParams, stand_pose, step_in_place_table
+from kicklab.rewards import STABLE_CYCLES
+from kicklab.sensors import Percept
+from kicklab.world import CYCLE, World
+
+KICK_CYCLES = 18
+
+
+@dataclass(frozen=True)
+class ScenarioParams:
+    """Where the robot starts and how the episode around the kick runs."""
+
+    #: robot torso start relative to the ball, x range (m): behind the ball
+    start_x: tuple[float, float] = (-0.28, -0.15)
+    #: robot torso start relative to the ball, y range (m): ball ahead of the right foot
+    start_y: tuple[float, float] = (0.005, 0.105)
+    init_cycles: int = 10
+    step_cycles: int = 50  #: stepping in place before the trigger may fire (~1 s)
+    max_wait_cycles: int = 100  #: give up on a trigger after this many more cycles
+    air_cycles: int = 5  #: right foot off the ground at least this long before the trigger
+    kick_cycles: int = KICK_CYCLES
+    stable_cycles: int = STABLE_CYCLES
+    rollout_seconds: float = 8.0  #: the ball end is where the ball is this long after the end
+    ball_end: str = "predict"  #: "predict" (drag law once rolling) or "simulate"
+    fall_up_z: float = 0.5  #: fallen when the torso's up vector z drops below this
+    fall_height: float = 0.22  #: ... or the torso centre below this height, m
+
+
+@dataclass
+class CycleInfo:
+    """What a per-cycle hook sees: the world after one 20 ms cycle."""
+
+    cycle: int
+    phase: str  # "init" | "step" | "kick" | "recover" | "rollout"
+    world: World
+    ball_pos: np.ndarray
+    trigger_cycle: int | None
+
+
+class KickScenario:
+    """Runs the cycles around a kick in one world."""
+
+    def __init__(self, world: World, params: ScenarioParams | None = None,
+                 gait: GaitParams | None = None) -> None:
+        self.world = world
+        self.params = params or ScenarioParams()
+        self.agent = AngleAgent(world)
+        self.stand = stand_pose(world.spec, gait)
+        self.gait = step_in_place_table(world.spec, gait)
+        self.right_sensors = [s.name for s in world.spec.force_sensors if s.name.startswith("r")]
+        self.hook: Callable[[CycleInfo], None] | None = None
+        self.percept: Percept | None = None
+        self.cycle = 0
+        self.trigger_cycle: int | None = None
+        self.ball_start = np.zeros(2)
+
+    # --- phases ------------------------------------------------------------------------
+    def reset(self, rng: np.random.Generator) -> bool:
+        """Beam, init, step in place until the trigger; False if it fell or never triggered."""
+        p, w = self.params, self.world
+        self.cycle, self.trigger_cycle = 0, None
+        w.set_pose(self.stand)
+        w.beam(rng.uniform(*p.start_x), rng.uniform(*p.start_y), 0.0)
+        w.place_ball(0.0, 0.0)
+        self.ball_start = np.zeros(2)
+        self.percept = self._advance("init", None)
+        for _ in range(p.init_cycles - 1):
+            self._step(self.stand, "init")
+        return self._step_until_trigger()
+
+    def _step_until_trigger(self) -> bool:
+        p, air = self.params, 0
+        for k in range(p.step_cycles + p.max_wait_cycles):
+            self._step(self.gait[k % len(self.gait)], "step")
+            if self.fallen():
+                return False
+            touching = self.right_force() > 0.0
+            if touching and air >= p.air_cycles and k >= p.step_cycles:
+                self.trigger_cycle = self.cycle
+                return True
+            air = 0 if touching else air + 1
+        return False
+
+    def kick_cycle(self, targets: np.ndarray, speeds: np.ndarray | None) -> Percept:
+        """One learning cycle with these full-body targets (rad) and speeds (rad/s)."""
+        return self._step(targets, "kick", speeds)
+
+    def recover(self) -> int:
+        """Step in place until 88 cycles after the trigger or a fall; the stable cycles."""
+        p = self.params
+        k = 0
+        while self.cycles_since_trigger() < p.stable_cycles:
+            if self.fallen():
+                return self.cycles_since_trigger()
+            self._step(self.gait[k % len(self.gait)], "recover")
+            k += 1
+        return p.stable_cycles if not self.fallen() else self.cycles_since_trigger()
+
+    def ball_end(self) -> np.ndarray:
+        """Ball position (x, y) ``rollout_seconds`` after now, predicted or simulated."""
+        p = self.params
+        left = int(round(p.rollout_seconds / CYCLE))
+        while left > 0:
+            pos, vel, spin = self.world.ball_state()
+            if p.ball_end == "predict" and ballmodel.is_rolling_on_ground(
+                    pos, vel, spin, self.world.physics.ball.radius):
+                return pos[:2] + ballmodel.predict_rest_offset(vel[:2], left * CYCLE)
+            self._step(self.stand, "rollout")
+            left -= 1
+        return self.world.ball_state()[0][:2]
+
+    # --- helpers -------------------------------------------------------------------------
+    def _step(self, targets: np.ndarray, phase: str,
+              speeds: np.ndarray | None = None) -> Percept:
+        self.agent.act(self.percept, targets, speeds)
+        return self._advance(phase, speeds)
+
+    def _advance(self, phase: str, _speeds) -> Percept:
+        self.percept = self.world.cycle()
+        self.cycle += 1
+        if self.hook is not None:
+            ball = self.world.ball_state()[0]
+            self.hook(CycleInfo(self.cycle, phase, self.world, ball, self.trigger_cycle))
+        return self.percept
+
+    def right_force(self) -> float:
+        """Vertical force on the right foot and toe, N."""
+        return sum(self.percept.force(n) for n in self.right_sensors)
+
+    def cycles_since_trigger(self) -> int:
+        """Cycles run since the trigger (0 before it)."""
+        return 0 if self.trigger_cycle is None else self.cycle - self.trigger_cycle
+
+    def fallen(self) -> bool:
+        """True when the torso is tilted past ``fall_up_z`` or too low."""
+        pos, rot = self.world.torso_pose()
+        return bool(rot[2, 2] < self.params.fall_up_z or pos[2] < self.params.fall_height)
+
+    def kick_frame(self, xy: np.ndarray) -> np.ndarray:
+        """A world point relative to the ball's start (the robot faces +x at the beam)."""
+        return np.asarray(xy) - self.ball_start
+
+
+def direction_deg(xy: np.ndarray) -> float:
+    """Direction of a displacement, degrees, + = to the left of +x."""
+    return math.degrees(math.atan2(xy[1], xy[0]))
