@@ -1,0 +1,118 @@
+"""``kicklab render``: a video of a kick, one or more episodes, with overlays."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import click
+from rich.console import Console
+from rich.progress import BarColumn, MofNCompleteColumn, Progress, TextColumn, TimeElapsedColumn
+from rich.table import Table
+
+from kicklab.errors import KicklabError
+from kicklab.render import (
+    CAMERAS,
+    FPS,
+    EpisodeRecorder,
+    FrameWriter,
+    Renderer,
+    VideoWriter,
+    check_frames_dir,
+    check_size,
+    check_writable,
+)
+from kicklab.robot import ROBOTS, get_robot
+
+
+class SizeType(click.ParamType):
+    """``WxH`` -> (width, height), each even and within the renderer's limits."""
+
+    name = "WxH"
+
+    def convert(self, value, param, ctx) -> tuple[int, int]:
+        """Parse and check a frame size."""
+        if isinstance(value, tuple):
+            return value
+        parts = str(value).lower().split("x")
+        if len(parts) != 2 or not all(p.strip().isdigit() for p in parts):
+            self.fail(f"{value!r} is not WIDTHxHEIGHT, e.g. 640x360", param, ctx)
+        try:
+            return check_size((int(parts[0]), int(parts[1])))
+        except KicklabError as e:
+            self.fail(str(e), param, ctx)
+
+
+def _results_table(rows: list[tuple[int, object]]) -> Table:
+    table = Table("episode", "seed", "distance m", "direction deg", "fell", "stable cycles",
+                  "reward", title="kick outcome")
+    for i, (seed, r) in enumerate(rows, 1):
+        table.add_row(str(i), str(seed), f"{r.distance:.2f}", f"{r.direction_deg:+.1f}",
+                      "yes" if r.fell else "no", str(r.stable_cycles), f"{r.reward:.3f}")
+    return table
+
+
+def _record(env, kick, seeds: list[int], renderer: Renderer, sinks, progress: Progress):
+    """Run one episode per seed, sending every rendered frame to every sink."""
+    from kicklab.episodes import run_episode  # heavy (env, physics); only when rendering
+
+    bar = progress.add_task("starting", total=len(seeds))
+
+    def sink(frame) -> None:  # reads the loop's current ``i`` and ``rec``
+        for s in sinks:
+            s.write(frame)
+        progress.update(bar, description=f"episode {i}/{len(seeds)} · frame {rec.frames}")
+
+    results = []
+    for i, seed in enumerate(seeds, 1):
+        rec = EpisodeRecorder(renderer, sink, title=f"episode {i}/{len(seeds)}  seed {seed}")
+        result = run_episode(env, kick, seed, on_cycle=rec.on_cycle)
+        rec.finish(result, origin=env.scenario.ball_start)
+        results.append((seed, result))
+        progress.advance(bar)
+    return results
+
+
+@click.command("render")
+@click.argument("out", type=click.Path(path_type=Path))
+@click.option("--kick", "kick_ref", default="keyframe", show_default=True,
+              help="Bundled kick name or path to a kick file.")
+@click.option("--robot", default="naotoe", show_default=True,
+              help=f"Robot model: {' | '.join(ROBOTS)}.")
+@click.option("--task", default="straight", show_default=True,
+              help="Kick task: straight | multidir.")
+@click.option("--seed", type=click.IntRange(min=0), default=0, show_default=True,
+              help="Seed of the first episode; episode k uses seed + k - 1.")
+@click.option("--episodes", type=click.IntRange(min=1), default=1, show_default=True,
+              help="Number of episodes, one after the other in the video.")
+@click.option("--size", type=SizeType(), default="640x360", show_default=True,
+              help="Frame size in pixels (even numbers).")
+@click.option("--camera", type=click.Choice(list(CAMERAS)), default="follow",
+              show_default=True, help="Camera placement.")
+@click.option("--frames", "frames_dir", type=click.Path(path_type=Path),
+              help="Also write every frame as a PNG into this directory.")
+def command(out: Path, kick_ref: str, robot: str, task: str, seed: int, episodes: int,
+            size: tuple[int, int], camera: str, frames_dir: Path | None) -> None:
+    """Render episodes of a kick to OUT (an .mp4 video, 50 frames per second)."""
+    check_writable(out, ".mp4")
+    if frames_dir is not None:
+        check_frames_dir(frames_dir)
+    get_robot(robot)
+    from kicklab.env import make_env  # heavy imports only once the input is checked
+    from kicklab.kicks import load_kick
+
+    kick = load_kick(kick_ref, robot)
+    env = make_env(robot, task, with_field=True)
+    console = Console()
+    try:
+        renderer = Renderer(env.world, size=size, camera=camera)
+        with VideoWriter(out, FPS) as video, Progress(
+                TextColumn("{task.description}"), BarColumn(), MofNCompleteColumn(),
+                TimeElapsedColumn(), console=Console(stderr=True), transient=True) as progress:
+            sinks = [video] + ([FrameWriter(frames_dir)] if frames_dir is not None else [])
+            results = _record(env, kick, list(range(seed, seed + episodes)), renderer, sinks,
+                              progress)
+    finally:
+        env.close()
+    console.print(_results_table(results))
+    console.print(f"wrote {out} ({video.frames} frames, {size[0]}x{size[1]}, {FPS} fps)"
+                  + (f" and PNGs in {frames_dir}" if frames_dir is not None else ""))

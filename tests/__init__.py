@@ -1,0 +1,1 @@
+"""kicklab tests."""

@@ -1,0 +1,1 @@
+"""Tests of the CLI commands, one module per module of commands/."""
