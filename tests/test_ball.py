@@ -1,0 +1,101 @@
+"""The ball against SimSpark's measured roll-out, bounce and kicklab's roll-out law."""
+
+from __future__ import annotations
+
+import importlib.util
+import sys
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from kicklab.ball import (
+    BallSpec,
+    is_rolling_on_ground,
+    predict_rest_offset,
+    roll_time_constant,
+    rolling_velocity,
+)
+from kicklab.world import CYCLE
+
+_path = Path(__file__).resolve().parents[1] / "benchmarks" / "fidelity.py"
+_spec = importlib.util.spec_from_file_location("fidelity", _path)
+fidelity = importlib.util.module_from_spec(_spec)
+sys.modules.setdefault("fidelity", fidelity)
+_spec.loader.exec_module(fidelity)
+
+
+@pytest.fixture(scope="module")
+def world():
+    w = fidelity.make_world()
+    yield w
+    w.close()
+
+
+@pytest.mark.parametrize("v0", [2, 5])
+def test_rollout_matches_simspark_at_8s(world, v0):
+    """A ball given v0 on the ground travels SimSpark's 8 s distance within 2%."""
+    got = fidelity.ball_rollout(world, v0, times=(8,))[8]
+    ref = fidelity.SIMSPARK_ROLL[v0][3]
+    assert abs(got - ref) / ref < 0.02
+
+
+@pytest.mark.parametrize("v0", [1.0, 3.0, 8.0])
+def test_prediction_matches_simulation(world, v0):
+    """predict_rest_offset from a rolling ball's velocity gives its 8 s position within 2%."""
+    x0, y0 = fidelity.BALL_LANE
+    spec = world.physics.ball
+    world.place_ball(x0, y0, spec.rest_height, velocity=(v0, 0.3 * v0, 0.0))
+    for _ in range(3):
+        world.cycle()
+    pos, vel, ang = world.ball_state()
+    assert is_rolling_on_ground(pos, vel, ang, spec.radius)
+    predicted = pos[:2] + predict_rest_offset(vel[:2], 8.0, spec)
+    for _ in range(round(8.0 / CYCLE)):
+        world.cycle()
+    actual = world.ball_state()[0][:2]
+    travelled = np.linalg.norm(actual - pos[:2])
+    assert np.linalg.norm(predicted - actual) < 0.02 * travelled
+
+
+def test_rolling_velocity_predicts_roll_after_slip(world):
+    """A ball given 4 m/s without spin rolls at v0/1.4 less one cycle's drag (0.5%)."""
+    x0, y0 = fidelity.BALL_LANE
+    spec = world.physics.ball
+    world.place_ball(x0, y0, spec.rest_height, velocity=(4.0, 0.0, 0.0))
+    drag = 1 - CYCLE * spec.linear_drag / spec.mass
+    expected = rolling_velocity([4.0, 0.0, 0.0], [0.0, 0.0, 0.0]) * drag
+    world.cycle()
+    pos, v, w = world.ball_state()
+    assert is_rolling_on_ground(pos, v, w, spec.radius)
+    assert abs(v[0] - expected[0]) < 0.005 * expected[0]
+
+
+def test_time_constant_close_to_simspark():
+    """The roll's time constant at one substep is within 1% of SimSpark's 0.9415 s."""
+    assert abs(roll_time_constant(BallSpec()) - 0.9415) < 0.01 * 0.9415
+
+
+def test_not_rolling_when_airborne_or_sliding():
+    """is_rolling_on_ground rejects a lifted, a falling and a sliding ball."""
+    r, z = 0.042, BallSpec().rest_height
+    rolling_w = [0.0, 2.0 / r, 0.0]
+    assert is_rolling_on_ground([0, 0, z], [2.0, 0, 0], rolling_w, r)
+    assert not is_rolling_on_ground([0, 0, z + 0.01], [2.0, 0, 0], rolling_w, r)
+    assert not is_rolling_on_ground([0, 0, z], [2.0, 0, -0.5], rolling_w, r)
+    assert not is_rolling_on_ground([0, 0, z], [2.0, 0, 0], [0, 0, 0], r)
+
+
+def test_bounces_above_threshold(world):
+    """A ball hitting the ground at 3 m/s bounces back with 0.7-0.95 of its speed."""
+    assert 0.7 < fidelity.ball_bounce(world, 3.0) < 0.95
+
+
+def test_no_bounce_below_threshold(world):
+    """A ball hitting the ground at 0.5 m/s (under the 0.8 m/s threshold) does not bounce."""
+    assert fidelity.ball_bounce(world, 0.5) < 0.05
+
+
+def test_rest_height(world):
+    """The ball comes to rest with its centre at SimSpark's z = 0.04027 (within 0.2 mm)."""
+    assert abs(fidelity.ball_rest_height(world) - fidelity.SIMSPARK_BALL_REST_Z) < 2e-4
