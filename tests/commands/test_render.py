@@ -34,6 +34,7 @@ def _assert_one_line_error(result, *needles: str) -> None:
     (["--episodes", "0"], "--episodes"),
     (["--camera", "fisheye"], "follow"),
     (["--robot", "asimo"], "naotoe"),
+    (["--task", "curved"], "multidir"),
 ])
 def test_bad_option_is_one_line_exit_2(runner, args, needle):
     """Each malformed option value fails with one `error:` line and exit code 2."""
