@@ -20,7 +20,7 @@ from kicklab.kicks import read_keyframe
 
 RANGES = {  # name: (low, high) -- degrees, or cycles for the *_cycles entries
     "shift": (2.0, 8.0), "lean": (0.0, 12.0), "wind_hip": (-15.0, 15.0),
-    "wind_knee": (-110.0, -70.0), "wind_ankle": (5.0, 40.0), "swing_hip": (30.0, 70.0),
+    "wind_knee": (-110.0, -70.0), "wind_ankle": (5.0, 40.0), "swing_hip": (30.0, 90.0),
     "swing_knee": (-40.0, -5.0), "swing_ankle": (-20.0, 20.0), "shift_cycles": (2, 4),
     "wind_cycles": (3, 6), "swing_cycles": (3, 7),
 }
@@ -74,14 +74,16 @@ def score(env, path, episodes: int) -> tuple[float, float, int]:
     mean = float(np.mean(dist)) if dist else 0.0
     # smooth score: full credit for distance without a fall, 30% with one, plus
     # 3 points for staying up through the 88 cycles (so all-fall candidates still rank)
+    # and 2 for a kick of >= 2.2 m that stays up (the target counts kicks >= 2 m)
     value = np.mean([(0.3 if r.fell else 1.0) * r.distance + 3.0 * r.stable_cycles / 88
-                     for r in rows])
+                     + 2.0 * (r.distance >= 2.2 and not r.fell) for r in rows])
     return float(value), mean, falls
 
 
-MANUAL = {"shift": 8.0, "lean": 0.0, "wind_hip": 0.0, "wind_knee": -90.0, "wind_ankle": 20.0,
-          "swing_hip": 60.0, "swing_knee": -10.0, "swing_ankle": 0.0, "shift_cycles": 4,
-          "wind_cycles": 4, "swing_cycles": 4}
+#: the hand-designed start point (first hand-made version, then a first CMA run's best)
+MANUAL = {"shift": 6.2, "lean": 0.0, "wind_hip": 13.1, "wind_knee": -72.7, "wind_ankle": 31.4,
+          "swing_hip": 66.8, "swing_knee": -8.5, "swing_ankle": -6.5, "shift_cycles": 3,
+          "wind_cycles": 4, "swing_cycles": 5}
 CONTINUOUS = [k for k in RANGES if not k.endswith("cycles")]
 
 
@@ -126,9 +128,7 @@ def main() -> None:
     ap.add_argument("--cma", action="store_true", help="CMA-ES from the manual kick")
     args = ap.parse_args()
     rng = np.random.default_rng(args.seed)
-    # ranking only: the ball 1.5 s after the episode (the final check uses the 8 s end)
-    env = make_env("naotoe", "straight",
-                   scenario=with_scenario(ball_end="simulate", rollout_seconds=1.5))
+    env = make_env("naotoe", "straight", scenario=with_scenario(ball_end="predict"))
     if args.cma:
         return cma_search(env, args, args.out)
     best = (-1e9, None)

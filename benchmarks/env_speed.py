@@ -1,0 +1,108 @@
+"""Speed of the kick world: control cycles/s, overhead over raw stepping, episodes/s.
+
+    python benchmarks/env_speed.py [--robot naotoe] [--cycles 3000] [--episodes 60]
+
+1. cycles/s of the full control cycle with the robot moving (stepping in
+   place): the angle agent's command, ``World.cycle()`` (motors, drag, physics,
+   all perceptors) and the Table I observation;
+2. raw ``stepSimulation`` of the same world replaying the same motor commands,
+   measured in the same run: the ratio is kicklab's overhead;
+3. full-scenario kick episodes/s (beam, step in place, trigger, 18 kick cycles
+   with the bundled keyframe kick, recovery to 88 cycles, ball end) with 1 and
+   2 processes.
+"""
+
+from __future__ import annotations
+
+import argparse
+import multiprocessing as mp
+import time
+
+import numpy as np
+import pybullet
+
+from kicklab.env import make_env
+from kicklab.episodes import run_episode
+from kicklab.kicks import load_kick
+from kicklab.layout import ObservationBuilder
+from kicklab.world import CYCLE
+
+
+def control_cycles(robot: str, cycles: int) -> tuple[float, float, list[np.ndarray]]:
+    """(cycles/s of the full cycle, of raw stepping replaying it, the commands)."""
+    env = make_env(robot, "straight")
+    sc = env.scenario
+    env.reset(seed=0)
+    obs = ObservationBuilder(env.spec_robot)
+    commands = []
+    t0 = time.perf_counter()
+    for k in range(cycles):
+        sc.agent.act(sc.percept, sc.gait[k % len(sc.gait)])
+        sc.percept = env.world.cycle()
+        obs.build(sc.percept, 0.0, 0.0, 20.0, CYCLE)
+        commands.append(env.world.motors.velocity.copy())
+    full = cycles / (time.perf_counter() - t0)
+    env.reset(seed=0)
+    w = env.world
+    t0 = time.perf_counter()
+    for v in commands:
+        w.client.setJointMotorControlArray(w.robot, w.joint_ids, pybullet.VELOCITY_CONTROL,
+                                           targetVelocities=v, forces=w.motors.forces)
+        for _ in range(w.physics.substeps):
+            w.client.stepSimulation()
+    raw = cycles / (time.perf_counter() - t0)
+    env.close()
+    return full, raw, commands
+
+
+def _episodes(args: tuple[str, int, int]) -> tuple[int, int, float]:
+    robot, first_seed, n = args
+    env = make_env(robot, "straight")
+    kick = load_kick("keyframe") if robot == "naotoe" else None
+    cycles, t0 = 0, time.perf_counter()
+    for seed in range(first_seed, first_seed + n):
+        if kick is not None:
+            run_episode(env, kick, seed)
+        else:
+            env.reset(seed=seed)
+            done = False
+            while not done:
+                done = env.step(np.zeros(env.action_space.shape))[2]
+        cycles += env.scenario.cycle
+    env.close()
+    return n, cycles, time.perf_counter() - t0
+
+
+def episodes_per_second(robot: str, episodes: int, processes: int) -> tuple[float, float]:
+    """(episodes/s, mean cycles per episode) with ``processes`` worker processes."""
+    per = episodes // processes
+    jobs = [(robot, 1000 * i, per) for i in range(processes)]
+    t0 = time.perf_counter()
+    with mp.get_context("spawn").Pool(processes) as pool:
+        out = pool.map(_episodes, jobs)
+    wall = time.perf_counter() - t0
+    n = sum(o[0] for o in out)
+    return n / wall, sum(o[1] for o in out) / n
+
+
+def main() -> None:
+    """Print the speed table."""
+    ap = argparse.ArgumentParser(description=__doc__.split("\n")[0])
+    ap.add_argument("--robot", default="naotoe")
+    ap.add_argument("--cycles", type=int, default=3000)
+    ap.add_argument("--episodes", type=int, default=60)
+    args = ap.parse_args()
+    full, raw, _ = control_cycles(args.robot, args.cycles)
+    print(f"robot {args.robot}")
+    print("| measure | value |\n|---|---|")
+    print(f"| control cycles/s, robot stepping in place (1 core) | {full:,.0f} |")
+    print(f"| raw stepSimulation cycles/s, same motion (1 core) | {raw:,.0f} |")
+    print(f"| env overhead over raw stepping | {100 * (raw / full - 1):.1f}% |")
+    for procs in (1, 2):
+        eps, cyc = episodes_per_second(args.robot, args.episodes, procs)
+        print(f"| full-scenario episodes/s, {procs} process(es) | {eps:.1f} "
+              f"({cyc:.0f} cycles/episode) |")
+
+
+if __name__ == "__main__":
+    main()

@@ -1,0 +1,73 @@
+"""Scripted motions: falls while standing 60 s and stepping in place 30 s.
+
+    python benchmarks/motions.py [--runs 100] [--processes 2]
+
+Each run beams the robot (stand pose) to the field centre with SimSpark's beam
+noise (+-5 cm, +-10 deg, seeded by the run index), lets it settle, then stands
+still for 60 s or steps in place for 30 s.  Targets: standing 100 of 100
+without a fall, stepping >= 99 of 100, for NAO and NAOToe.
+"""
+
+from __future__ import annotations
+
+import argparse
+import multiprocessing as mp
+
+import numpy as np
+
+from kicklab.agent import AngleAgent
+from kicklab.gait import stand_pose, step_in_place_table
+from kicklab.robot import get_robot
+from kicklab.world import World
+
+SETTLE_CYCLES = 25
+
+
+def run_motion(robot: str, motion: str, seed: int, seconds: float) -> tuple[bool, float]:
+    """(fell, horizontal drift in m) of one seeded run."""
+    spec = get_robot(robot)
+    world = World(spec)
+    agent = AngleAgent(world)
+    stand = stand_pose(spec)
+    table = step_in_place_table(spec) if motion == "step" else stand[None, :]
+    world.set_pose(stand)
+    world.beam(0.0, 0.0, 0.0, rng=np.random.default_rng(seed), noise=True)
+    world.place_ball(5.0, 5.0)
+    p = world.cycle()
+    for _ in range(SETTLE_CYCLES):
+        p = agent.play(p, stand)
+    start = world.torso_pose()[0]
+    fell = False
+    for k in range(int(seconds / 0.02)):
+        p = agent.play(p, table[k % len(table)])
+        if p.torso_up[2] < 0.5:
+            fell = True
+            break
+    drift = float(np.linalg.norm((world.torso_pose()[0] - start)[:2]))
+    world.close()
+    return fell, drift
+
+
+def _job(args):
+    return run_motion(*args)
+
+
+def main() -> None:
+    """Print falls per robot and motion."""
+    ap = argparse.ArgumentParser(description=__doc__.split("\n")[0])
+    ap.add_argument("--runs", type=int, default=100)
+    ap.add_argument("--processes", type=int, default=2)
+    args = ap.parse_args()
+    print("| robot | motion | runs | falls | mean drift (m) |\n|---|---|---|---|---|")
+    with mp.get_context("spawn").Pool(args.processes) as pool:
+        for robot in ("naotoe", "nao"):
+            for motion, seconds in (("stand", 60.0), ("step", 30.0)):
+                out = pool.map(_job, [(robot, motion, s, seconds) for s in range(args.runs)])
+                falls = sum(f for f, _ in out)
+                drift = np.mean([d for _, d in out])
+                print(f"| {robot} | {motion} {seconds:.0f} s | {args.runs} | {falls} | "
+                      f"{drift:.3f} |", flush=True)
+
+
+if __name__ == "__main__":
+    main()
