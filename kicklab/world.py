@@ -14,7 +14,8 @@ import numpy as np
 import pybullet
 from pybullet_utils.bullet_client import BulletClient
 
-from kicklab.ball import BallSpec, add_ball, add_ball_ground, apply_ball_drag
+from kicklab.ball import (BallSpec, add_ball, add_ball_ground, apply_ball_drag,
+                          bullet_bounce_threshold)
 from kicklab.motors import HingeMotors
 from kicklab.paths import urdf_path
 from kicklab.robot import RobotSpec
@@ -76,7 +77,8 @@ class World:
         c.setPhysicsEngineParameter(numSolverIterations=p.solver_iterations,
                                     constraintSolverType=pybullet.CONSTRAINT_SOLVER_LCP_DANTZIG,
                                     globalCFM=p.global_cfm, minimumSolverIslandSize=1024,
-                                    restitutionVelocityThreshold=p.ball.bounce_velocity,
+                                    restitutionVelocityThreshold=bullet_bounce_threshold(
+                                        p.ball, CYCLE / p.substeps),
                                     deterministicOverlappingPairs=1)
 
     def _add_grounds(self) -> int:
@@ -201,7 +203,7 @@ class World:
     def place_ball(self, x: float, y: float, z: float | None = None,
                    velocity=(0.0, 0.0, 0.0), spin=(0.0, 0.0, 0.0)) -> None:
         """Put the ball at (x, y, z) with a velocity and spin (trainer's ball command)."""
-        z = self.physics.ball.radius if z is None else z
+        z = self.physics.ball.rest_height if z is None else z
         self.client.resetBasePositionAndOrientation(self.ball, [x, y, z], [0, 0, 0, 1])
         self.client.resetBaseVelocity(self.ball, list(velocity), list(spin))
 

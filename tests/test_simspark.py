@@ -26,9 +26,9 @@ def test_percept_units_and_names(session):
 
 def test_command_shows_in_second_percept(session):
     """A command answering percept k changes nothing in k+1 and shows in k+2."""
-    before = session.step()["HJ"]["rlj3"]
-    k1 = session.step({"rle3": 2.0})["HJ"]["rlj3"]
-    k2 = session.step()["HJ"]["rlj3"]
+    before = session.step()["HJ"]["raj1"]
+    k1 = session.step({"rae1": 2.0})["HJ"]["raj1"]
+    k2 = session.step()["HJ"]["raj1"]
     assert k1 == pytest.approx(before, abs=1e-3)
     assert k2 - before == pytest.approx(2.0 * 0.02 * 57.2958, rel=0.1)
 
