@@ -20,7 +20,7 @@ from kicklab.kicks import read_keyframe
 
 RANGES = {  # name: (low, high) -- degrees, or cycles for the *_cycles entries
     "shift": (2.0, 8.0), "lean": (0.0, 12.0), "wind_hip": (-15.0, 15.0),
-    "wind_knee": (-110.0, -70.0), "wind_ankle": (5.0, 40.0), "swing_hip": (30.0, 90.0),
+    "wind_knee": (-110.0, -70.0), "wind_ankle": (5.0, 60.0), "swing_hip": (30.0, 90.0),
     "swing_knee": (-40.0, -5.0), "swing_ankle": (-20.0, 20.0), "shift_cycles": (2, 4),
     "wind_cycles": (3, 6), "swing_cycles": (3, 7),
 }
@@ -81,8 +81,8 @@ def score(env, path, episodes: int) -> tuple[float, float, int]:
 
 
 #: the hand-designed start point (first hand-made version, then a first CMA run's best)
-MANUAL = {"shift": 6.2, "lean": 0.0, "wind_hip": 13.1, "wind_knee": -72.7, "wind_ankle": 31.4,
-          "swing_hip": 66.8, "swing_knee": -8.5, "swing_ankle": -6.5, "shift_cycles": 3,
+MANUAL = {"shift": 6.0, "lean": 1.6, "wind_hip": 15.0, "wind_knee": -71.0, "wind_ankle": 39.9,
+          "swing_hip": 70.7, "swing_knee": -14.5, "swing_ankle": -5.6, "shift_cycles": 3,
           "wind_cycles": 4, "swing_cycles": 5}
 CONTINUOUS = [k for k in RANGES if not k.endswith("cycles")]
 
