@@ -118,14 +118,14 @@ class KickScenario:
     def ball_end(self) -> np.ndarray:
         """Ball position (x, y) ``rollout_seconds`` after now, predicted or simulated."""
         p = self.params
-        left = int(round(p.rollout_seconds / CYCLE))
+        left, k = int(round(p.rollout_seconds / CYCLE)), 0
         while left > 0:
             pos, vel, spin = self.world.ball_state()
             if p.ball_end == "predict" and ballmodel.is_rolling_on_ground(
                     pos, vel, spin, self.world.physics.ball.radius):
                 return pos[:2] + ballmodel.predict_rest_offset(vel[:2], left * CYCLE)
-            self._step(self.stand, "rollout")
-            left -= 1
+            self._step(self.gait[k % len(self.gait)], "rollout")  # keep stepping in place
+            left, k = left - 1, k + 1
         return self.world.ball_state()[0][:2]
 
     # --- helpers -------------------------------------------------------------------------
