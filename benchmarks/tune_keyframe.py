@@ -31,7 +31,8 @@ def sample(rng: np.random.Generator) -> dict[str, float]:
     """One random candidate."""
     out = {}
     for name, (lo, hi) in RANGES.items():
-        out[name] = int(rng.integers(lo, hi + 1)) if name.endswith("cycles") else rng.uniform(lo, hi)
+        is_int = name.endswith("cycles")
+        out[name] = int(rng.integers(lo, hi + 1)) if is_int else rng.uniform(lo, hi)
     return out
 
 

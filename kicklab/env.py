@@ -15,8 +15,13 @@ import numpy as np
 
 from kicklab.errors import KicklabError
 from kicklab.layout import ActionMap, ObservationBuilder, obs_fields
-from kicklab.rewards import (MULTIDIR_WEIGHTS, STRAIGHT_WEIGHTS, multidir_terms,
-                             straight_terms, total)
+from kicklab.rewards import (
+    MULTIDIR_WEIGHTS,
+    STRAIGHT_WEIGHTS,
+    multidir_terms,
+    straight_terms,
+    total,
+)
 from kicklab.robot import get_robot
 from kicklab.scenario import KickScenario, ScenarioParams, direction_deg
 from kicklab.world import CYCLE, PhysicsSettings, World
@@ -139,7 +144,8 @@ class KickEnv(gym.Env):
         reward = total(terms, self.task.reward_weights())
         self._done = True
         info = {"reward_terms": terms, "distance": float(np.hypot(*end)),
-                "direction_deg": direction_deg(end), "fell": stable < self.scenario.params.stable_cycles,
+                "direction_deg": direction_deg(end),
+                "fell": stable < self.scenario.params.stable_cycles,
                 "stable_cycles": stable, "ball_end": end,
                 "desired_direction_deg": math.degrees(self._desired[0]),
                 "desired_distance": self._desired[1]}

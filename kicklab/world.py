@@ -14,8 +14,13 @@ import numpy as np
 import pybullet
 from pybullet_utils.bullet_client import BulletClient
 
-from kicklab.ball import (BallSpec, add_ball, add_ball_ground, apply_ball_drag,
-                          bullet_bounce_threshold)
+from kicklab.ball import (
+    BallSpec,
+    add_ball,
+    add_ball_ground,
+    apply_ball_drag,
+    bullet_bounce_threshold,
+)
 from kicklab.motors import HingeMotors
 from kicklab.paths import urdf_path
 from kicklab.robot import RobotSpec

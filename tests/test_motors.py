@@ -38,7 +38,7 @@ def test_joint_at_limit_keeps_previous_velocity():
 
 
 def test_controller_reaches_and_limits():
-    """The angle controller aims at the target, bounded by the max speed, net of in-flight motion."""
+    """The angle controller aims at the target within the max speed, net of in-flight motion."""
     v = angle_controller(np.array([1.0, 0.01]), np.array([2.0, 2.0]), np.zeros(2),
                          np.array([0.0, 0.5]), 0.02)
     assert v[0] == 2.0 and v[1] == (0.01 - 0.5 * 0.02) / 0.02

@@ -9,12 +9,12 @@ from a TOML file.  ``load_kick(ref, robot)`` takes a bundled name or a path.
 from __future__ import annotations
 
 import math
-import tomllib
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Protocol
 
 import numpy as np
+import tomllib
 
 from kicklab.errors import KicklabError
 from kicklab.layout import ActionMap
