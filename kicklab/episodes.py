@@ -35,7 +35,7 @@ def run_episode(env: KickEnv, kick: Kick, seed: int,
     env.scenario.hook = on_cycle
     try:
         obs, _ = env.reset(seed=seed)
-        start = env.world.torso_pose()[0][:2] - env.scenario.ball_start
+        start = env.scenario.start_offset.copy()
         kick.reset(env.actions)
         cycle, done = 0, False
         while not done:

@@ -72,6 +72,7 @@ class KickScenario:
         self.cycle = 0
         self.trigger_cycle: int | None = None
         self.ball_start = np.zeros(2)
+        self.start_offset = np.zeros(2)  #: where the torso was beamed, relative to the ball
 
     # --- phases ------------------------------------------------------------------------
     def reset(self, rng: np.random.Generator) -> bool:
@@ -79,7 +80,8 @@ class KickScenario:
         p, w = self.params, self.world
         self.cycle, self.trigger_cycle = 0, None
         w.set_pose(self.stand)
-        w.beam(rng.uniform(*p.start_x), rng.uniform(*p.start_y), 0.0)
+        self.start_offset = np.array([rng.uniform(*p.start_x), rng.uniform(*p.start_y)])
+        w.beam(*self.start_offset, 0.0)
         w.place_ball(0.0, 0.0)
         self.ball_start = np.zeros(2)
         self.percept = self._advance("init", None)
