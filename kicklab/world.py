@@ -44,9 +44,14 @@ class PhysicsSettings:
     solver_iterations: int = 50
     global_cfm: float = 1e-5  #: SimSpark's $physicsGlobalCFM
     foot_friction: float = 1.0
-    #: soft foot/toe-ground contact, SimSpark soft ERP 0.4, CFM 1e-4 at 20 ms (0 = rigid)
+    #: soft foot-ground contact, N/m and N*s/m: SimSpark's soft ERP 0.4, CFM 1e-4 at 20 ms
     foot_stiffness: float = 2.0e5
     foot_damping: float = 6.0e3
+    #: toe-ground contact: calibrated (SimSpark's rsg gives the toe the foot's values) so that
+    #: the rest forces split as measured in SimSpark (16.5 N foot / 6.1 N toe); with the foot's
+    #: values Bullet's contact points put 7.4 N on each toe
+    toe_stiffness: float = 9.0e4
+    toe_damping: float = 6.0e3
     command_delay: int = 1  #: physics cycles a command waits (SimSpark: 1 -> seen at k+2)
     ball: BallSpec = field(default_factory=BallSpec)
 
@@ -116,11 +121,14 @@ class World:
             c.setCollisionFilterGroupMask(robot, link, ROBOT, GROUND_ROBOT | BALL | GOALS)
             c.changeDynamics(robot, link, lateralFriction=self.physics.foot_friction,
                              restitution=1.0, jointDamping=0.0)
-        if self.physics.foot_stiffness > 0:
-            for s in self.spec.force_sensors:
-                c.changeDynamics(robot, self.link_index[s.body],
-                                 contactStiffness=self.physics.foot_stiffness,
-                                 contactDamping=self.physics.foot_damping)
+        # Bullet turns stiffness k and damping d into ERP = dt k / (dt k + d) and
+        # CFM = 1 / (dt k + d): SimSpark's soft ERP 0.4 and CFM 1e-4 at 20 ms.
+        ph = self.physics
+        for s in self.spec.force_sensors:
+            toe = s.body.endswith("toe")
+            c.changeDynamics(robot, self.link_index[s.body],
+                             contactStiffness=ph.toe_stiffness if toe else ph.foot_stiffness,
+                             contactDamping=ph.toe_damping if toe else ph.foot_damping)
         return robot
 
     def _box(self, half, pos, rgba, collide=True) -> int:

@@ -36,7 +36,6 @@ def test_rest_foot_force(rest, side):
     assert abs(rest.forces[side] - fidelity.SIMSPARK_FOOT_FZ) < 0.10 * fidelity.SIMSPARK_FOOT_FZ
 
 
-@pytest.mark.xfail(strict=True, reason="rigid Dantzig contacts put 7.36 N on each toe (+21%)")
 @pytest.mark.parametrize("side", ["lf1", "rf1"])
 def test_rest_toe_force(rest, side):
     """Each toe carries SimSpark's 6.1 N at rest within 10%."""
