@@ -30,11 +30,11 @@ from kicklab.world import PhysicsSettings
 #: name: (low, high, hand-made start) -- degrees, or cycles for the *_cycles entries
 PARAMS = {
     "shift": (2.0, 10.0, 6.0), "lift_knee": (0.0, 30.0, 10.0),
-    "lean": (-10.0, 15.0, 2.0), "support_ankle": (-10.0, 10.0, 0.0),
+    "lean": (-20.0, 15.0, 2.0), "support_ankle": (-10.0, 10.0, 0.0),
     "wind_hip": (-20.0, 20.0, 15.0), "wind_knee": (-120.0, -60.0, -71.0),
     "wind_ankle": (0.0, 60.0, 40.0), "wind_toe": (0.0, 40.0, 0.0),
     "swing_hip": (30.0, 95.0, 70.0), "swing_knee": (-50.0, 0.0, -14.0),
-    "swing_ankle": (-30.0, 30.0, -5.0), "swing_toe": (0.0, 40.0, 0.0),
+    "swing_ankle": (-44.0, 30.0, -5.0), "swing_toe": (0.0, 40.0, 0.0),
     "shift_cycles": (2.0, 5.0, 3.0), "wind_cycles": (2.0, 6.0, 4.0),
     "swing_cycles": (3.0, 8.0, 5.0),
 }
@@ -84,6 +84,21 @@ def to_toml(c: dict[str, float], made_by: str = "") -> str:
              rle4=(STAND["knee"], 4.0), rle5=(STAND["ankle"], 4.0), rle7=(0.0, 4.0)))
 
 
+def from_toml(path: str) -> dict[str, float]:
+    """The parameters of a keyframe file written by ``to_toml``."""
+    import tomllib
+
+    raw = tomllib.loads(open(path).read())["phase"]
+    j = [{k: v["angle"] for k, v in p["joints"].items()} for p in raw]
+    return {"shift": j[0]["lle2"], "lift_knee": STAND["knee"] - j[0]["rle4"],
+            "lean": j[1]["lle3"] - STAND["hip"], "support_ankle": j[1]["lle5"] - STAND["ankle"],
+            "wind_hip": j[1]["rle3"], "wind_knee": j[1]["rle4"], "wind_ankle": j[1]["rle5"],
+            "wind_toe": j[1]["rle7"], "swing_hip": j[2]["rle3"], "swing_knee": j[2]["rle4"],
+            "swing_ankle": j[2]["rle5"], "swing_toe": j[2]["rle7"],
+            "shift_cycles": raw[0]["cycles"], "wind_cycles": raw[1]["cycles"],
+            "swing_cycles": raw[2]["cycles"]}
+
+
 def evaluate(envs, path: str, episodes: int) -> tuple[float, list[float], int, int]:
     """(score, mean distance per env, falls, good kicks) on seeds 0..episodes-1 in each env."""
     kick = read_keyframe(path)
@@ -109,12 +124,18 @@ def main() -> None:
     ap.add_argument("--substeps", type=int, nargs="+", default=[1, 2])
     ap.add_argument("--seed", type=int, default=7)
     ap.add_argument("--out", default="keyframe-tuned.toml")
+    ap.add_argument("--start", help="a keyframe file written by this script to start from "
+                    "instead of the hand-made values")
+    ap.add_argument("--sigma", type=float, default=0.15)
     args = ap.parse_args()
     command = "python benchmarks/tune_keyframe.py " + " ".join(sys.argv[1:])
     envs = [make_env("naotoe", "straight", physics=replace(PhysicsSettings(), substeps=s))
             for s in args.substeps]
-    x0 = np.array([(x - lo) / (hi - lo) for lo, hi, x in PARAMS.values()])
-    es = cma.CMAEvolutionStrategy(x0, 0.15, {"bounds": [0, 1], "seed": args.seed,
+    start = {k: v[2] for k, v in PARAMS.items()}
+    if args.start:
+        start.update(from_toml(args.start))
+    x0 = np.array([(start[k] - lo) / (hi - lo) for k, (lo, hi, _) in PARAMS.items()])
+    es = cma.CMAEvolutionStrategy(x0, args.sigma, {"bounds": [0, 1], "seed": args.seed,
                                              "popsize": 10, "maxfevals": args.evals,
                                              "verbose": -9, "tolflatfitness": 1000})
     best, tmp, i = -1e9, args.out + ".candidate", 0
