@@ -157,6 +157,39 @@ def apply_ball_drag(client, ball: int, spec: BallSpec) -> None:
                                pybullet.WORLD_FRAME)
 
 
+#: Below this speed (m/s, and rad/s of spin) the ball is at rest and ``BallDrag`` skips its
+#: force: the drag there is under 1e-8 N, against 0.26 N of weight, and would move
+#: the ball less than 10 um in 8 s.  A resting ball reads about 1e-8 m/s (1 substep).
+DRAG_REST_SPEED = 1e-6
+
+
+class BallDrag:
+    """``apply_ball_drag`` for one ball, with its client calls bound once.
+
+    Skips the force and torque while the ball is at rest (``DRAG_REST_SPEED``),
+    which is most of a kick episode; then it costs one velocity read per step.
+    """
+
+    def __init__(self, client, ball: int, spec: BallSpec) -> None:
+        self.ball = ball
+        self.linear, self.angular = spec.linear_drag, spec.angular_drag
+        self._rest2 = DRAG_REST_SPEED ** 2
+        self._velocity = client.getBaseVelocity
+        self._pose = client.getBasePositionAndOrientation
+        self._force = client.applyExternalForce
+        self._torque = client.applyExternalTorque
+
+    def apply(self) -> None:
+        """Apply this step's drag (call before every physics step)."""
+        (vx, vy, vz), (wx, wy, wz) = self._velocity(self.ball)
+        if vx * vx + vy * vy + vz * vz < self._rest2 and wx * wx + wy * wy + wz * wz < self._rest2:
+            return
+        lin, ang = self.linear, self.angular
+        self._force(self.ball, -1, [-lin * vx, -lin * vy, -lin * vz],
+                    self._pose(self.ball)[0], pybullet.WORLD_FRAME)
+        self._torque(self.ball, -1, [-ang * wx, -ang * wy, -ang * wz], pybullet.WORLD_FRAME)
+
+
 def bullet_bounce_threshold(spec: BallSpec, step: float) -> float:
     """Bullet restitution threshold that bounces exactly the impacts SimSpark bounces.
 

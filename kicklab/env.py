@@ -1,6 +1,7 @@
 """The kick environment (gymnasium): one step = one 20 ms learning cycle of the kick.
 
-``reset`` runs the scenario up to the trigger and returns the first
+``reset`` runs the scenario up to the trigger (or, with ``start_state_uses > 1``,
+restores a saved trigger state: ``kicklab.startbank``) and returns the first
 observation; each of the 18 ``step`` calls applies one action; the last step
 (or a fall) runs the recovery, predicts the ball end and pays the end reward.
 """
@@ -24,6 +25,7 @@ from kicklab.rewards import (
 )
 from kicklab.robot import get_robot
 from kicklab.scenario import KickScenario, ScenarioParams, direction_deg
+from kicklab.startbank import StartBank
 from kicklab.world import CYCLE, PhysicsSettings, World
 
 TASKS = ("straight", "multidir")
@@ -68,12 +70,16 @@ class KickEnv(gym.Env):
                  action_map: str = "centered", scenario: ScenarioParams | None = None,
                  physics: PhysicsSettings | None = None, directions=(-45.0, 45.0),
                  distances=(3.0, 10.0), reward_weights: dict[str, float] | None = None,
-                 with_field: bool = False, render_mode: str | None = None) -> None:
+                 with_field: bool = False, render_mode: str | None = None,
+                 start_state_uses: int = 1) -> None:
         self.spec_robot = get_robot(robot)
         self.task = TaskParams(check_task(task), tuple(directions), tuple(distances),
                                dict(reward_weights or {}))
         self.world = World(self.spec_robot, physics, with_field=with_field or bool(render_mode))
         self.scenario = KickScenario(self.world, scenario)
+        #: with start_state_uses > 1, saved trigger states serve that many resets each
+        self.bank = StartBank(self.scenario, start_state_uses) if start_state_uses > 1 else None
+        self._unseeded_resets, self._start_key = 0, 0
         self.obs_builder = ObservationBuilder(self.spec_robot)
         self.actions = ActionMap(self.spec_robot, self.scenario.stand, action_map)
         self.fields = obs_fields(self.spec_robot)
@@ -90,12 +96,12 @@ class KickEnv(gym.Env):
     def reset(self, *, seed: int | None = None, options: dict | None = None):
         """Run the scenario to the trigger; the first learning observation and info."""
         super().reset(seed=seed)
-        for _ in range(MAX_RESET_TRIES):
-            self._desired = self.task.sample(self.np_random)
-            if self.scenario.reset(self.np_random):
-                break
+        if self.bank is None:
+            self._walk_in(self.np_random, resample=True)
         else:
-            raise RuntimeError("the scenario never reached a kick trigger")
+            key = self._bank_key(seed)
+            self._desired = self.task.sample(self.np_random)
+            self.bank.start(key, lambda rng: self._walk_in(rng, resample=False))
         self.obs_builder.reset()
         self._counter, self._done = 0, False
         return self._get_obs(), {"desired_direction_deg": math.degrees(self._desired[0]),
@@ -129,9 +135,32 @@ class KickEnv(gym.Env):
 
     def close(self) -> None:
         """Release the physics client; safe to call twice."""
+        if self.bank is not None and not self.world.closed:
+            self.bank.clear()
         self.world.close()
 
     # --- internals -------------------------------------------------------------------------
+    def _walk_in(self, rng: np.random.Generator, resample: bool) -> None:
+        """Run the scenario to a trigger, retrying; ``resample`` redraws the task each try."""
+        for _ in range(MAX_RESET_TRIES):
+            if resample:
+                self._desired = self.task.sample(self.np_random)
+            if self.scenario.reset(rng):
+                return
+        raise RuntimeError("the scenario never reached a kick trigger")
+
+    def _bank_key(self, seed: int | None) -> int:
+        """The walk-in of this reset: seeds ``k * uses .. k * uses + uses - 1`` share walk-in k;
+        unseeded resets draw a new one from ``np_random`` every ``uses`` resets."""
+        uses = self.bank.uses
+        if seed is not None:
+            self._unseeded_resets = 0
+            return seed // uses
+        if self._unseeded_resets % uses == 0:
+            self._start_key = int(self.np_random.integers(2 ** 62, 2 ** 63 - 1))
+        self._unseeded_resets += 1
+        return self._start_key
+
     def _get_obs(self) -> np.ndarray:
         direction, distance = self._desired
         counter = self._counter / self.scenario.params.kick_cycles

@@ -43,6 +43,7 @@ LAYOUT_VERSION = 1
 DERIV_SCALE = 0.1
 ACTION_MAPS = ("centered", "linear")
 _LIMIT_MARGIN = math.radians(0.5)
+_ZERO3 = np.zeros(3)  #: c and f of a force perceptor that is not sent
 
 
 @dataclass(frozen=True)
@@ -82,7 +83,12 @@ def obs_size(spec: RobotSpec) -> int:
 
 
 class ObservationBuilder:
-    """Builds Table I vectors from percepts; keeps the previous raw values for derivatives."""
+    """Builds Table I vectors from percepts; keeps the previous raw values for derivatives.
+
+    The raw values (Table I's fields without counter, derivatives and the last
+    five) are one vector; an index array computed once interleaves them, their
+    derivatives and the rest into Table I's order.
+    """
 
     def __init__(self, spec: RobotSpec) -> None:
         self.spec = spec
@@ -92,35 +98,47 @@ class ObservationBuilder:
         self._order = ["lf", "rf", "lf1", "rf1"]
         self.sensors.sort(key=self._order.index)
         self.size = obs_size(spec)
+        self._joints = np.concatenate([self.groups[g] for g in ("head", "arm", "leg")])
+        #: per raw value: angles and ball 1, c * 10 and f * 0.05 per sensor, acc 0.1, gyro 0.01
+        self._scale = np.concatenate([np.ones(len(self._joints) + 3),
+                                      np.tile(np.repeat([10.0, 0.05], 3), len(self.sensors)),
+                                      np.full(3, 0.1), np.full(3, 0.01)])
+        n_raw = len(self._scale)
+        self._order_idx = self._placement(n_raw)
+        self._zero_deriv = np.zeros(n_raw)
         self._prev: np.ndarray | None = None
+
+    def _placement(self, n_raw: int) -> np.ndarray:
+        """Where each observation value sits in (raw, derivatives, counter + last five)."""
+        order, k = [2 * n_raw], 0  # the counter first
+        for size in self._raw_sizes():
+            order += range(k, k + size)
+            order += range(n_raw + k, n_raw + k + size)
+            k += size
+        return np.array(order + list(range(2 * n_raw + 1, 2 * n_raw + 6)))
 
     def reset(self) -> None:
         """Forget the previous percept (derivatives restart at 0)."""
         self._prev = None
 
-    def _raw(self, p: Percept) -> np.ndarray:
-        force = []
+    def _raw_values(self, p: Percept) -> np.ndarray:
+        parts = [p.joint_angles[self._joints], p.ball_rel]
         for name in self.sensors:
             r = p.frp.get(name)
-            force += [0.0] * 6 if r is None else [*(r.c * 10.0), *(r.f * 0.05)]
-        return np.concatenate([p.joint_angles[self.groups["head"]],
-                               p.joint_angles[self.groups["arm"]],
-                               p.joint_angles[self.groups["leg"]], p.ball_rel,
-                               np.array(force), p.acc * 0.1, p.gyro * 0.01])
+            parts += (_ZERO3, _ZERO3) if r is None else (r.c, r.f)
+        parts += (p.acc, p.gyro)
+        return np.concatenate(parts) * self._scale
 
     def build(self, p: Percept, counter: float, direction: float, distance: float,
               dt: float) -> np.ndarray:
         """The observation for percept ``p``; ``direction`` in rad, ``distance`` in m."""
-        raw = self._raw(p)
-        deriv = np.zeros_like(raw) if self._prev is None else (raw - self._prev) / dt * DERIV_SCALE
+        raw = self._raw_values(p)
+        deriv = self._zero_deriv if self._prev is None else (raw - self._prev) / dt * DERIV_SCALE
         self._prev = raw
-        parts, k = [np.array([counter])], 0
-        for size in self._raw_sizes():
-            parts += [raw[k:k + size], deriv[k:k + size]]
-            k += size
-        angle = math.atan2(-p.ball_rel[0], p.ball_rel[1])
-        parts.append(np.array([p.torso_up[0], p.torso_up[1], angle, direction, distance / 10]))
-        return np.concatenate(parts).astype(np.float32)
+        up, ball = p.torso_up, p.ball_rel
+        tail = np.array((counter, up[0], up[1], math.atan2(-ball[0], ball[1]), direction,
+                         distance / 10))
+        return np.concatenate((raw, deriv, tail))[self._order_idx].astype(np.float32)
 
     def _raw_sizes(self) -> list[int]:
         return [len(self.groups["head"]), len(self.groups["arm"]), len(self.groups["leg"]), 3,

@@ -26,6 +26,7 @@ class HingeMotors:
         self.max_speed = np.array([j.max_speed for j in spec.joints])
         self.lower = np.array([j.lower for j in spec.joints])
         self.upper = np.array([j.upper for j in spec.joints])
+        self._min_speed = -self.max_speed
         self.forces = [MAX_TORQUE] * len(spec.joints)
         self.velocity = np.zeros(len(spec.joints))
         self._queue: deque[tuple[int, np.ndarray]] = deque()
@@ -37,6 +38,16 @@ class HingeMotors:
         self._tick = 0
         if hold:
             self.velocity[:] = 0.0
+
+    def snapshot(self) -> tuple:
+        """The motors' state (targets, queued commands, tick), for ``restore``."""
+        return self.velocity.copy(), [(due, cmd.copy()) for due, cmd in self._queue], self._tick
+
+    def restore(self, snap: tuple) -> None:
+        """Return to a state taken by ``snapshot``."""
+        velocity, queue, self._tick = snap
+        self.velocity[:] = velocity
+        self._queue = deque((due, cmd.copy()) for due, cmd in queue)
 
     def command(self, velocity: np.ndarray) -> None:
         """Give this cycle's command: target velocities (rad/s; NaN = no message)."""
@@ -50,28 +61,32 @@ class HingeMotors:
         limits (SimSpark's rule); otherwise its previous velocity stays.
         """
         self._tick += 1
-        while self._queue and self._queue[0][0] <= self._tick:
-            cmd = self._queue.popleft()[1]
-            ok = ~np.isnan(cmd)
+        queue = self._queue
+        while queue and queue[0][0] <= self._tick:
+            cmd = queue.popleft()[1]
+            ok = cmd == cmd  # not NaN
             if angles is not None:
                 ok &= (angles > self.lower) & (angles < self.upper)
-            self.velocity[ok] = self._clip(cmd)[ok]
+            np.copyto(self.velocity, self._clip(cmd), where=ok)
         return self.velocity
 
     def _clip(self, cmd: np.ndarray) -> np.ndarray:
-        return np.clip(cmd, -self.max_speed, self.max_speed)
+        # np.clip's result, without its dispatch overhead (this runs every cycle)
+        return np.minimum(np.maximum(cmd, self._min_speed), self.max_speed)
 
     def in_flight(self) -> np.ndarray:
         """Velocity summed over the cycles that run before a command given now takes effect."""
-        total = np.zeros_like(self.velocity)
+        total = None
         last = self.velocity.copy()
         step = self._tick + 1
         for due, cmd in self._queue:
-            total += last * max(0, due - step)
+            if due > step:
+                total = last * (due - step) if total is None else total + last * (due - step)
             step = max(step, due)
-            ok = ~np.isnan(cmd)
-            last[ok] = self._clip(cmd)[ok]
-        return total + last * max(0, self._tick + 1 + self.delay - step)
+            np.copyto(last, self._clip(cmd), where=cmd == cmd)
+        n = self._tick + 1 + self.delay - step
+        rest = last * n if n > 0 else np.zeros_like(last)
+        return rest if total is None else total + rest
 
 
 def angle_controller(target: np.ndarray, max_speed: np.ndarray, perceived: np.ndarray,
@@ -82,4 +97,5 @@ def angle_controller(target: np.ndarray, max_speed: np.ndarray, perceived: np.nd
     will be when this command starts acting, compensating the pipeline delay.
     """
     predicted = perceived + in_flight * dt
-    return np.clip(gain * (target - predicted) / dt, -max_speed, max_speed)
+    v = gain * (target - predicted) / dt
+    return np.minimum(np.maximum(v, -max_speed), max_speed)  # np.clip, without its overhead

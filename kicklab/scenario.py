@@ -20,7 +20,7 @@ from kicklab.agent import AngleAgent
 from kicklab.gait import GaitParams, stand_pose, step_in_place_table
 from kicklab.rewards import STABLE_CYCLES
 from kicklab.sensors import Percept
-from kicklab.world import CYCLE, World
+from kicklab.world import CYCLE, World, WorldSnapshot
 
 KICK_CYCLES = 18
 
@@ -54,6 +54,17 @@ class CycleInfo:
     world: World
     ball_pos: np.ndarray
     trigger_cycle: int | None
+
+
+@dataclass(frozen=True)
+class ScenarioSnapshot:
+    """A ``KickScenario`` state: the world snapshot plus the scenario's counters."""
+
+    world: WorldSnapshot
+    cycle: int
+    trigger_cycle: int | None
+    ball_start: np.ndarray
+    percept: Percept | None
 
 
 class KickScenario:
@@ -130,6 +141,18 @@ class KickScenario:
             left, k = left - 1, k + 1
         return self.world.ball_state()[0][:2]
 
+    # --- saved states --------------------------------------------------------------------
+    def snapshot(self) -> ScenarioSnapshot:
+        """Save the world and the scenario's counters (e.g. at the trigger)."""
+        return ScenarioSnapshot(self.world.snapshot(), self.cycle, self.trigger_cycle,
+                                self.ball_start.copy(), self.percept)
+
+    def restore(self, snap: ScenarioSnapshot) -> None:
+        """Return to a ``snapshot``; what follows repeats the original run exactly."""
+        self.world.restore(snap.world)
+        self.cycle, self.trigger_cycle = snap.cycle, snap.trigger_cycle
+        self.ball_start, self.percept = snap.ball_start.copy(), snap.percept
+
     # --- helpers -------------------------------------------------------------------------
     def _step(self, targets: np.ndarray, phase: str,
               speeds: np.ndarray | None = None) -> Percept:
@@ -154,8 +177,8 @@ class KickScenario:
 
     def fallen(self) -> bool:
         """True when the torso is tilted past ``fall_up_z`` or too low."""
-        pos, rot = self.world.torso_pose()
-        return bool(rot[2, 2] < self.params.fall_up_z or pos[2] < self.params.fall_height)
+        height, up_z = self.world.torso_height_and_up_z()
+        return up_z < self.params.fall_up_z or height < self.params.fall_height
 
     def kick_frame(self, xy: np.ndarray) -> np.ndarray:
         """A world point relative to the ball's start (the robot faces +x at the beam)."""

@@ -15,10 +15,10 @@ import pybullet
 from pybullet_utils.bullet_client import BulletClient
 
 from kicklab.ball import (
+    BallDrag,
     BallSpec,
     add_ball,
     add_ball_ground,
-    apply_ball_drag,
     bullet_bounce_threshold,
 )
 from kicklab.motors import HingeMotors
@@ -56,6 +56,16 @@ class PhysicsSettings:
     ball: BallSpec = field(default_factory=BallSpec)
 
 
+@dataclass(frozen=True)
+class WorldSnapshot:
+    """A saved simulation state (PyBullet ``saveState``) plus the Python-side state."""
+
+    state_id: int
+    time_cycles: int
+    motors: tuple
+    sensors: tuple
+
+
 class World:
     """Ground, ball, optional field and goals, one robot, SimSpark motors and sensors."""
 
@@ -76,6 +86,9 @@ class World:
         self.motors = HingeMotors(spec, self.physics.command_delay)
         self.sensors = SensorReader(self)
         self.time_cycles = 0
+        self._drag = BallDrag(self.client, self.ball, self.physics.ball)
+        self._set_motors = self.client.setJointMotorControlArray
+        self._step = self.client.stepSimulation
 
     # --- construction -------------------------------------------------------------
     def _setup_engine(self) -> None:
@@ -173,12 +186,11 @@ class World:
     def cycle(self) -> Percept:
         """Advance one 20 ms cycle: realize due commands, step physics, read the percept."""
         velocities = self.motors.realize(self.sensors.last_angles)
-        self.client.setJointMotorControlArray(
-            self.robot, self.joint_ids, pybullet.VELOCITY_CONTROL,
-            targetVelocities=velocities, forces=self.motors.forces)
+        self._set_motors(self.robot, self.joint_ids, pybullet.VELOCITY_CONTROL,
+                         targetVelocities=velocities.tolist(), forces=self.motors.forces)
         for _ in range(self.physics.substeps):
-            apply_ball_drag(self.client, self.ball, self.physics.ball)
-            self.client.stepSimulation()
+            self._drag.apply()
+            self._step()
         self.time_cycles += 1
         return self.sensors.read()
 
@@ -231,11 +243,32 @@ class World:
         v, w = self.client.getBaseVelocity(self.ball)
         return np.array(pos), np.array(v), np.array(w)
 
+    def torso_height_and_up_z(self) -> tuple[float, float]:
+        """Torso centre height (m) and the z component of its up axis (1 when upright)."""
+        pos, (x, y, _, _) = self.client.getBasePositionAndOrientation(self.robot)
+        return pos[2], 1.0 - 2.0 * (x * x + y * y)
+
     def torso_pose(self) -> tuple[np.ndarray, np.ndarray]:
         """Torso centre position and its rotation matrix (world from body)."""
         pos, quat = self.client.getBasePositionAndOrientation(self.robot)
         rot = np.array(self.client.getMatrixFromQuaternion(quat)).reshape(3, 3)
         return np.array(pos), rot
+
+    def snapshot(self) -> WorldSnapshot:
+        """Snapshot the simulation and the motor and sensor state (``restore``, ``discard``)."""
+        return WorldSnapshot(self.client.saveState(), self.time_cycles, self.motors.snapshot(),
+                             self.sensors.snapshot())
+
+    def restore(self, snap: WorldSnapshot) -> None:
+        """Return to a ``snapshot``: the next cycles repeat those that followed it exactly."""
+        self.client.restoreState(stateId=snap.state_id)
+        self.time_cycles = snap.time_cycles
+        self.motors.restore(snap.motors)
+        self.sensors.restore(snap.sensors)
+
+    def discard(self, snap: WorldSnapshot) -> None:
+        """Free a ``snapshot``'s memory in the physics server."""
+        self.client.removeState(snap.state_id)
 
     def save_state(self) -> int:
         """Snapshot the whole simulation in memory (PyBullet saveState)."""
@@ -244,6 +277,11 @@ class World:
     def restore_state(self, state_id: int) -> None:
         """Restore a snapshot taken by ``save_state``."""
         self.client.restoreState(stateId=state_id)
+
+    @property
+    def closed(self) -> bool:
+        """True once ``close`` was called."""
+        return self._closed
 
     def close(self) -> None:
         """Disconnect; safe to call twice."""
