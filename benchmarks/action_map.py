@@ -47,7 +47,8 @@ def run(action_map: str, steps: int, seed: int) -> list[tuple[float, float, bool
 
 def _summary(rows) -> str:
     r = np.array(rows, dtype=float)
-    return f"reward {r[:, 0].mean():6.2f}  distance {r[:, 1].mean():5.2f} m  falls {r[:, 2].mean():.0%}"
+    return (f"reward {r[:, 0].mean():6.2f}  distance {r[:, 1].mean():5.2f} m  "
+            f"falls {r[:, 2].mean():.0%}")
 
 
 def main() -> None:

@@ -1,6 +1,6 @@
 """Scripted motions: falls while standing 60 s and stepping in place 30 s.
 
-    python benchmarks/motions.py [--runs 100] [--processes 2]
+    python benchmarks/motions.py [--runs 100] [--processes 2] [--robots naotoe nao]
 
 Each run beams the robot (stand pose) to the field centre with SimSpark's beam
 noise (+-5 cm, +-10 deg, seeded by the run index), lets it settle, then stands
@@ -57,10 +57,11 @@ def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.split("\n")[0])
     ap.add_argument("--runs", type=int, default=100)
     ap.add_argument("--processes", type=int, default=2)
+    ap.add_argument("--robots", nargs="+", default=["naotoe", "nao"], choices=["naotoe", "nao"])
     args = ap.parse_args()
     print("| robot | motion | runs | falls | mean drift (m) |\n|---|---|---|---|---|")
     with mp.get_context("spawn").Pool(args.processes) as pool:
-        for robot in ("naotoe", "nao"):
+        for robot in args.robots:
             for motion, seconds in (("stand", 60.0), ("step", 30.0)):
                 out = pool.map(_job, [(robot, motion, s, seconds) for s in range(args.runs)])
                 falls = sum(f for f, _ in out)

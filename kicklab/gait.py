@@ -34,6 +34,16 @@ class GaitParams:
     arm_roll_deg: float = 8.0  #: arms slightly away from the body
 
 
+#: per-robot gait changes: NAO (flat feet, no toes) fell in 2 of 100 seeded 30 s step-in-place
+#: runs with a 15 mm lift and in none with 12 mm (benchmarks/motions.py)
+ROBOT_GAIT = {"nao": {"lift": 0.012}}
+
+
+def gait_params(spec: RobotSpec) -> GaitParams:
+    """The default gait parameters of a robot."""
+    return GaitParams(**ROBOT_GAIT.get(spec.name, {}))
+
+
 def leg_ik(y: float, z: float, foot_pitch: float = 0.0) -> tuple[float, float, float]:
     """Hip pitch, knee, ankle pitch (rad, SimSpark signs) putting the ankle at (y, z) from the hip.
 
@@ -87,7 +97,7 @@ class PoseBuilder:
 
 def stand_pose(spec: RobotSpec, params: GaitParams | None = None) -> np.ndarray:
     """The crouched standing pose (rad, spec order) the scenario starts from."""
-    p = params or GaitParams()
+    p = params or gait_params(spec)
     leg = (p.foot_forward, p.leg_height, 0.0)
     return PoseBuilder(spec).pose(p, leg, leg, 0.0)
 
@@ -98,7 +108,7 @@ def step_in_place_table(spec: RobotSpec, params: GaitParams | None = None) -> np
     The torso sways sinusoidally; each foot lifts (half-sine) while the weight
     is on the other foot.  The table starts at the stand pose (phase 0).
     """
-    p = params or GaitParams()
+    p = params or gait_params(spec)
     builder = PoseBuilder(spec)
     rows = []
     for k in range(p.period_cycles):
