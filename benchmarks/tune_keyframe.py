@@ -99,7 +99,8 @@ def from_toml(path: str) -> dict[str, float]:
             "swing_cycles": raw[2]["cycles"]}
 
 
-def evaluate(envs, path: str, episodes: int) -> tuple[float, list[float], int, int]:
+def evaluate(envs, path: str, episodes: int,
+             good_bonus: float = 2.0) -> tuple[float, list[float], int, int]:
     """(score, mean distance per env, falls, good kicks) on seeds 0..episodes-1 in each env."""
     kick = read_keyframe(path)
     value, means, falls, good = 0.0, [], 0, 0
@@ -110,7 +111,7 @@ def evaluate(envs, path: str, episodes: int) -> tuple[float, list[float], int, i
         good += sum(r.distance >= 2.0 and not r.fell for r in rows)
         value += float(np.mean([(0.3 if r.fell else 1.0) * min(r.distance, 6.0)
                                 + 3.0 * r.stable_cycles / 88
-                                + 2.0 * (r.distance >= 2.2 and not r.fell) for r in rows]))
+                                + good_bonus * (r.distance >= 2.2 and not r.fell) for r in rows]))
     return value / len(envs) - (max(means) - min(means)), means, falls, good
 
 
@@ -127,6 +128,8 @@ def main() -> None:
     ap.add_argument("--start", help="a keyframe file written by this script to start from "
                     "instead of the hand-made values")
     ap.add_argument("--sigma", type=float, default=0.15)
+    ap.add_argument("--good-bonus", type=float, default=2.0,
+                    help="score added per kick of >= 2.2 m that stays up")
     args = ap.parse_args()
     command = "python benchmarks/tune_keyframe.py " + " ".join(sys.argv[1:])
     envs = [make_env("naotoe", "straight", physics=replace(PhysicsSettings(), substeps=s))
@@ -145,7 +148,7 @@ def main() -> None:
             cand = decode(x)
             with open(tmp, "w") as fh:
                 fh.write(to_toml(cand))
-            score, means, falls, good = evaluate(envs, tmp, args.episodes)
+            score, means, falls, good = evaluate(envs, tmp, args.episodes, args.good_bonus)
             print(f"{i:3d} score {score:6.2f} means {' '.join(f'{m:.2f}' for m in means)} "
                   f"falls {falls} good {good}", flush=True)
             if score > best:

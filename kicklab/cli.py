@@ -95,3 +95,7 @@ def cli() -> None:
 def main() -> None:
     """Entry point of the ``kicklab`` script."""
     cli.main(prog_name="kicklab")
+
+
+if __name__ == "__main__":
+    main()

@@ -19,6 +19,7 @@ from kicklab.layout import ActionMap, ObservationBuilder, obs_fields
 from kicklab.rewards import (
     MULTIDIR_WEIGHTS,
     STRAIGHT_WEIGHTS,
+    credit_on_fall,
     multidir_terms,
     straight_terms,
     total,
@@ -71,7 +72,7 @@ class KickEnv(gym.Env):
                  physics: PhysicsSettings | None = None, directions=(-45.0, 45.0),
                  distances=(3.0, 10.0), reward_weights: dict[str, float] | None = None,
                  with_field: bool = False, render_mode: str | None = None,
-                 start_state_uses: int = 1) -> None:
+                 start_state_uses: int = 1, fall_credit: float = 1.0) -> None:
         self.spec_robot = get_robot(robot)
         self.task = TaskParams(check_task(task), tuple(directions), tuple(distances),
                                dict(reward_weights or {}))
@@ -88,6 +89,8 @@ class KickEnv(gym.Env):
         self.action_space = gym.spaces.Box(-1.0, 1.0, (self.actions.size,), np.float32)
         self.render_mode = render_mode
         self._renderer = None
+        #: share of the distance/accuracy terms kept when the robot falls (1 = the paper's reward)
+        self.fall_credit = float(fall_credit)
         self._counter = 0
         self._desired = (0.0, 0.0)
         self._done = True
@@ -169,12 +172,13 @@ class KickEnv(gym.Env):
     def _finish(self):
         stable = self.scenario.recover()
         end = self.scenario.kick_frame(self.scenario.ball_end())
-        terms = self._terms(end, stable)
+        fell = stable < self.scenario.params.stable_cycles
+        terms = credit_on_fall(self._terms(end, stable), fell, self.fall_credit)
         reward = total(terms, self.task.reward_weights())
         self._done = True
         info = {"reward_terms": terms, "distance": float(np.hypot(*end)),
                 "direction_deg": direction_deg(end),
-                "fell": stable < self.scenario.params.stable_cycles,
+                "fell": fell,
                 "stable_cycles": stable, "ball_end": end,
                 "desired_direction_deg": math.degrees(self._desired[0]),
                 "desired_distance": self._desired[1]}

@@ -39,6 +39,13 @@ def multidir_terms(ball_end: tuple[float, float], direction: float, distance: fl
     return {"accuracy": (distance - d) / distance, "fall": fall_term(stable_cycles)}
 
 
+def credit_on_fall(terms: dict[str, float], fell: bool, credit: float) -> dict[str, float]:
+    """Scale every term but ``fall`` by ``credit`` when the robot fell (1 = the paper's reward)."""
+    if not fell or credit == 1.0:
+        return dict(terms)
+    return {k: (v if k == "fall" else credit * v) for k, v in terms.items()}
+
+
 def total(terms: dict[str, float], weights: dict[str, float]) -> float:
     """Weighted sum of the reward terms."""
     return float(sum(weights[name] * value for name, value in terms.items()))

@@ -9,12 +9,12 @@ from a TOML file.  ``load_kick(ref, robot)`` takes a bundled name or a path.
 from __future__ import annotations
 
 import math
+import tomllib
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Protocol
 
 import numpy as np
-import tomllib
 
 from kicklab.errors import KicklabError
 from kicklab.layout import ActionMap
@@ -152,18 +152,28 @@ def read_keyframe(path: str | Path) -> KeyframeKick:
 
 
 def bundled_kicks() -> dict[str, Path]:
-    """Bundled kick name -> file."""
-    return {p.stem: p for p in sorted(data_path("kicks").glob("*.toml"))}
+    """Bundled kick name -> file: keyframe kicks (``.toml``) and trained kicks (``.kick``)."""
+    folder = data_path("kicks")
+    return {p.stem: p for p in [*sorted(folder.glob("*.toml")), *sorted(folder.glob("*.kick"))]}
 
 
-def load_kick(ref: str, robot: str | None = None) -> Kick:
-    """A bundled kick by name or a kick file by path; checks it is for ``robot``."""
+def load_kick(ref: str, robot: str | None = None, trust: bool = False) -> Kick:
+    """A bundled kick by name or a kick file by path; checks it is for ``robot``.
+
+    ``.kick`` files are trained kicks (``PolicyKick``); an SB3 ``.zip`` is read
+    only with ``trust=True``, since loading it unpickles Python objects.
+    """
     bundled = bundled_kicks()
     path = bundled.get(ref) or Path(ref)
     if ref not in bundled and not path.exists():
         raise KicklabError(f"unknown kick {ref!r}: not a file; bundled kicks: "
                            f"{', '.join(bundled) or '(none)'}")
-    kick = read_keyframe(path)
+    if path.suffix in (".kick", ".zip"):
+        from kicklab.kicks.policy import PolicyKick  # torch is imported for trained kicks only
+
+        kick = PolicyKick.from_file(path, trust=trust)
+    else:
+        kick = read_keyframe(path)
     if robot is not None and kick.robot != get_robot(robot).name:
         raise KicklabError(f"kick {kick.name!r} is for robot {kick.robot!r}, not {robot!r}")
     return kick

@@ -8,19 +8,13 @@ import cv2
 import pytest
 
 from kicklab.cli import cli
+from tests.commands.checks import assert_one_line_error
 
 
 def _run(runner, *args):
     return runner.invoke(cli, ["render", *args])
 
 
-def _assert_one_line_error(result, *needles: str) -> None:
-    assert result.exit_code == 2, result.output
-    lines = result.stderr.strip().splitlines()
-    assert len(lines) == 1 and lines[0].startswith("error: "), result.stderr
-    assert "Traceback" not in result.output
-    for needle in needles:
-        assert needle in lines[0], lines[0]
 
 
 @pytest.mark.parametrize("args, needle", [
@@ -39,24 +33,24 @@ def _assert_one_line_error(result, *needles: str) -> None:
 def test_bad_option_is_one_line_exit_2(runner, args, needle):
     """Each malformed option value fails with one `error:` line and exit code 2."""
     result = _run(runner, "out.mp4", *args)
-    _assert_one_line_error(result, needle)
+    assert_one_line_error(result, needle)
     assert not os.path.exists("out.mp4")
 
 
 def test_missing_output_directory(runner):
     """An output in a directory that does not exist is refused before any simulation."""
-    _assert_one_line_error(_run(runner, "no/such/dir/out.mp4"), "does not exist")
+    assert_one_line_error(_run(runner, "no/such/dir/out.mp4"), "does not exist")
 
 
 def test_output_is_a_directory(runner, tmp_path):
     """An output path that is a directory is refused."""
     (tmp_path / "d.mp4").mkdir()
-    _assert_one_line_error(_run(runner, "d.mp4"), "is a directory")
+    assert_one_line_error(_run(runner, "d.mp4"), "is a directory")
 
 
 def test_output_must_be_mp4(runner):
     """An output that is not .mp4 is refused (OpenCV picks the container by suffix)."""
-    _assert_one_line_error(_run(runner, "out.avi"), ".mp4")
+    assert_one_line_error(_run(runner, "out.avi"), ".mp4")
 
 
 @pytest.mark.skipif(os.geteuid() == 0, reason="root may write anywhere")
@@ -64,19 +58,19 @@ def test_unwritable_output_directory(runner, tmp_path):
     """An output in a read-only directory is refused."""
     ro = tmp_path / "ro"
     ro.mkdir(mode=0o500)
-    _assert_one_line_error(_run(runner, "ro/out.mp4"), "permission denied")
+    assert_one_line_error(_run(runner, "ro/out.mp4"), "permission denied")
 
 
 def test_frames_path_is_a_file(runner, tmp_path):
     """--frames naming an existing file is refused."""
     (tmp_path / "f").write_text("x")
-    _assert_one_line_error(_run(runner, "out.mp4", "--frames", "f"), "is a file")
+    assert_one_line_error(_run(runner, "out.mp4", "--frames", "f"), "is a file")
 
 
 def test_unknown_command_and_option_exit_2(runner):
     """click's own usage errors exit with 2 as one line."""
-    _assert_one_line_error(runner.invoke(cli, ["no-such-command"]), "No such command")
-    _assert_one_line_error(runner.invoke(cli, ["render", "--bogus"]), "--bogus")
+    assert_one_line_error(runner.invoke(cli, ["no-such-command"]), "No such command")
+    assert_one_line_error(runner.invoke(cli, ["render", "--bogus"]), "--bogus")
 
 
 def test_version(runner):
@@ -102,4 +96,4 @@ def test_small_render_writes_playable_video(runner, tmp_path):
 
 def test_unknown_kick_lists_bundled_ones(runner):
     """An unknown kick name is one line naming the bundled kicks."""
-    _assert_one_line_error(_run(runner, "out.mp4", "--kick", "nosuchkick"), "keyframe")
+    assert_one_line_error(_run(runner, "out.mp4", "--kick", "nosuchkick"), "keyframe")

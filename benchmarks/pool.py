@@ -1,0 +1,132 @@
+"""Table III of the paper on this machine: PPO training throughput per env-pool kind.
+
+    python benchmarks/pool.py [--minutes 3] [--envs 2 4 8] [--workers 2] [--profile straight]
+
+For each env count, trains the profile's PPO for the same wall time with
+1. kicklab's async pool (``EnvPool(mode="async")``, ``workers`` processes),
+2. its synchronous twin (``mode="sync"``: lockstep over the same workers),
+3. SB3's ``SubprocVecEnv`` (one process per env) with ``PPO.learn``,
+and prints episodes completed, PPO updates done and the mean reward of the
+last update.  The ideal rate is the sum of the workers' single-env episode
+rates, measured first with ``workers`` processes each stepping one env with
+random actions near the start pose; the async pool's ratio to it is its
+efficiency.  Rollouts hold ``n_steps * envs`` transitions in every variant.
+"""
+
+from __future__ import annotations
+
+import argparse
+import functools
+import multiprocessing as mp
+import tempfile
+import time
+
+import numpy as np
+from stable_baselines3 import PPO
+from stable_baselines3.common.callbacks import BaseCallback
+from stable_baselines3.common.vec_env import SubprocVecEnv, VecMonitor, VecNormalize
+
+from kicklab.env import make_env
+from kicklab.profiles import Profile, load_profile
+from kicklab.runs import RunFolder
+from kicklab.training import pool_env, ppo_kwargs, train_run
+
+
+def _single_env_rate(args: tuple[dict, float, int]) -> float:
+    env_kwargs, seconds, seed = args
+    env = make_env(**env_kwargs)
+    rng = np.random.default_rng(seed)
+    env.reset(seed=seed)
+    n, t0 = 0, time.perf_counter()
+    while time.perf_counter() - t0 < seconds:
+        if env.step(rng.normal(0, 0.05, env.action_space.shape).clip(-1, 1))[2]:
+            env.reset()
+            n += 1
+    env.close()
+    return n / (time.perf_counter() - t0)
+
+
+def ideal_rate(profile: Profile, workers: int, seconds: float) -> float:
+    """Sum of the episode rates of ``workers`` processes stepping one env each, side by side."""
+    jobs = [(profile.env_kwargs(), seconds, i) for i in range(workers)]
+    with mp.get_context("forkserver").Pool(workers) as pool:
+        return float(sum(pool.map(_single_env_rate, jobs)))
+
+
+def run_pool(profile: Profile, mode: str, minutes: float) -> tuple[int, int, float]:
+    """(episodes, updates, last mean reward) of kicklab's PPO on the pool in ``mode``."""
+    with tempfile.TemporaryDirectory() as root:
+        p = profile.with_overrides(hours=minutes / 60.0, checkpoint_minutes=1e6)
+        run = RunFolder.create(root, f"bench-{mode}", p, "benchmarks/pool.py")
+        train_run(run, pool_mode=mode)
+        rows = run.metrics()
+    if not rows:
+        return 0, 0, float("nan")
+    return int(rows[-1]["episodes"]), int(rows[-1]["update"]), rows[-1]["mean_reward"]
+
+
+class _WallClock(BaseCallback):
+    """Counts finished episodes and updates; stops SB3's learn after a wall time."""
+
+    def __init__(self, seconds: float) -> None:
+        super().__init__()
+        self.seconds, self.episodes, self.updates, self.rewards = seconds, 0, 0, []
+        self.t0 = time.monotonic()
+
+    def _on_step(self) -> bool:
+        for info in self.locals["infos"]:
+            if "episode" in info:
+                self.episodes += 1
+                self.rewards.append(info["episode"]["r"])
+        return time.monotonic() - self.t0 < self.seconds
+
+    def _on_rollout_end(self) -> None:
+        self.updates += 1
+
+
+def run_subproc(profile: Profile, minutes: float) -> tuple[int, int, float]:
+    """(episodes, updates, mean reward of the last rollout) of SB3 PPO on SubprocVecEnv."""
+    fns = [functools.partial(pool_env, profile.env_kwargs(), i) for i in range(profile.envs)]
+    venv = VecMonitor(SubprocVecEnv(fns, start_method="forkserver"))
+    if profile.normalize_obs:
+        venv = VecNormalize(venv, norm_reward=False)
+    venv.seed(profile.seed)
+    kwargs = {**ppo_kwargs(profile, profile.seed), "n_steps": profile.n_steps}  # SB3: per env
+    model = PPO("MlpPolicy", venv, **kwargs)
+    cb = _WallClock(minutes * 60.0)
+    model.learn(total_timesteps=10 ** 9, callback=cb)
+    venv.close()
+    # the rollout cut short by the wall clock is not an update
+    updates = max(0, cb.updates - 1)
+    last = cb.rewards[-max(1, profile.rollout_steps // 18):]
+    return cb.episodes, updates, float(np.mean(last)) if last else float("nan")
+
+
+def main() -> None:
+    """Print the throughput table."""
+    ap = argparse.ArgumentParser(description=__doc__.split("\n")[0])
+    ap.add_argument("--minutes", type=float, default=3.0)
+    ap.add_argument("--envs", type=int, nargs="+", default=[2, 4, 8])
+    ap.add_argument("--workers", type=int, default=2)
+    ap.add_argument("--profile", default="straight")
+    ap.add_argument("--n-steps", type=int, default=None, help="override the profile's n_steps")
+    args = ap.parse_args()
+    base = load_profile(args.profile).with_overrides(workers=args.workers, n_steps=args.n_steps)
+    ideal = ideal_rate(base, args.workers, 30.0)
+    print(f"profile {args.profile}, {args.minutes:g} min per row, {args.workers} workers; "
+          f"ideal rate (sum of {args.workers} single-env rates) {ideal:.1f} episodes/s")
+    print("| envs | pool | episodes | episodes/s | of ideal | PPO updates | last mean reward |")
+    print("|---|---|---|---|---|---|---|")
+    for n in args.envs:
+        p = base.with_overrides(envs=n)
+        for label, fn in (("kicklab async", lambda p=p: run_pool(p, "async", args.minutes)),
+                          ("kicklab sync", lambda p=p: run_pool(p, "sync", args.minutes)),
+                          ("SB3 SubprocVecEnv", lambda p=p: run_subproc(p, args.minutes))):
+            episodes, updates, reward = fn()
+            rate = episodes / (args.minutes * 60.0)
+            print(f"| {n} | {label} | {episodes} | {rate:.1f} | {rate / ideal:.2f} | {updates} | "
+                  f"{reward:.3f} |", flush=True)
+
+
+if __name__ == "__main__":
+    main()

@@ -1,0 +1,131 @@
+"""``kicklab train``: PPO on the kick task over the async env pool, into a run folder."""
+
+from __future__ import annotations
+
+import shlex
+import time
+
+import click
+from rich.console import Console, Group
+from rich.live import Live
+from rich.spinner import Spinner
+from rich.table import Table
+
+from kicklab.errors import KicklabError
+
+#: the profile used when --profile is not given, by (robot, task)
+DEFAULT_PROFILES = {("naotoe", "straight"): "straight", ("naotoe", "multidir"): "multidir",
+                    ("nao", "straight"): "nao-straight", ("nao", "multidir"): "nao-multidir"}
+#: flags that may change on --resume (the budget); the rest are fixed by the run's profile
+RESUME_FLAGS = ("steps", "hours")
+
+
+def _view(stats, eta: float, started: float, name: str) -> Table:
+    table = Table(title=f"kicklab train: {name}", show_header=False, min_width=48)
+    table.add_column("measure", style="bold")
+    table.add_column("value", justify="right")
+    if stats is None:
+        table.add_row("status", "collecting the first rollout")
+    else:
+        rows = [("updates", f"{stats.update}"), ("steps", f"{stats.steps:,}"),
+                ("episodes", f"{stats.episodes:,}"),
+                ("episodes/s", f"{stats.episodes_per_s:.1f}"),
+                ("mean reward", f"{stats.mean_reward:.3f}"),
+                ("mean kick distance", f"{stats.mean_distance:.2f} m"),
+                ("falls per 100", f"{stats.falls_per_100:.1f}"),
+                ("dropped episodes / worker restarts",
+                 f"{stats.dropped_episodes} / {stats.restarts}"),
+                ("ETA", _duration(eta))]
+        for k, v in rows:
+            table.add_row(k, v)
+    table.caption = f"running {_duration(time.monotonic() - started)}; Ctrl-C saves and stops"
+    return table
+
+
+def _duration(seconds: float) -> str:
+    if seconds == float("inf"):
+        return "?"
+    s = int(seconds)
+    return f"{s // 3600}:{s % 3600 // 60:02d}:{s % 60:02d}"
+
+
+def _resolve(profile, multi_dir, robot, overrides):
+    """Load the profile (default by robot and task) and apply the flags."""
+    from kicklab.profiles import load_profile
+
+    task = "multidir" if multi_dir else None
+    if profile is None:
+        profile = DEFAULT_PROFILES[(robot or "naotoe", task or "straight")]
+    loaded = load_profile(profile)
+    return loaded.with_overrides(robot=robot, task=task, **overrides)
+
+
+def _command_line() -> str:
+    """The command as typed: the options given on the command line, in canonical form."""
+    ctx = click.get_current_context()
+    parts = [ctx.command_path]
+    for param in ctx.command.params:
+        if ctx.get_parameter_source(param.name) != click.core.ParameterSource.COMMANDLINE:
+            continue
+        value, flag = ctx.params[param.name], param.opts[0]
+        parts += [flag] if param.is_flag else [flag, shlex.quote(str(value))]
+    return " ".join(parts)
+
+
+def _open_run(resume, profile, multi_dir, robot, name, runs_dir, overrides):
+    from kicklab.runs import RunFolder
+
+    command = _command_line()
+    if resume:
+        fixed = [k for k, v in overrides.items() if v is not None and k not in RESUME_FLAGS]
+        if fixed or profile or multi_dir or robot or name:
+            raise KicklabError("--resume continues a run with its own profile; only --steps "
+                               "and --hours may change")
+        run = RunFolder.open(resume)
+        budget = {k: overrides[k] for k in RESUME_FLAGS if overrides[k] is not None}
+        if budget:
+            run.update_profile(run.profile().with_overrides(**budget))
+        return run
+    resolved = _resolve(profile, multi_dir, robot, overrides)
+    name = name or f"{resolved.name}-{time.strftime('%Y%m%d-%H%M%S')}"
+    return RunFolder.create(runs_dir, name, resolved, command)
+
+
+@click.command()
+@click.option("--profile", "profile", metavar="P",
+              help="bundled profile name or a .toml path (default: by robot and task)")
+@click.option("--multi-dir", is_flag=True, help="the multi-directional task (direction and "
+              "distance as inputs)")
+@click.option("--robot", type=click.Choice(["naotoe", "nao"]))
+@click.option("--envs", type=int, help="envs in the pool")
+@click.option("--workers", type=int, help="worker processes (each owns envs/workers envs)")
+@click.option("--steps", type=int, help="budget in real transitions")
+@click.option("--hours", type=float, help="budget in wall-clock hours (wins over --steps)")
+@click.option("--seed", type=int)
+@click.option("--name", help="run folder name (default: profile-date-time)")
+@click.option("--init", "init", metavar="KICK", help="kick file to start from")
+@click.option("--resume", metavar="RUN", help="continue the run in this folder")
+@click.option("--backend", type=click.Choice(["process"]), default="process", show_default=True,
+              help="where the env workers run")
+@click.option("--runs-dir", default="runs", show_default=True, help="parent of run folders")
+@click.option("--checkpoint-minutes", type=float, help="minutes between checkpoints")
+def command(profile, multi_dir, robot, envs, workers, steps, hours, seed, name, init, resume,
+            backend, runs_dir, checkpoint_minutes) -> None:
+    """Train a kick with PPO; writes runs/NAME/ (profile, metrics, curve, checkpoints, kick)."""
+    if seed is not None and seed < 0:
+        raise KicklabError(f"--seed must be >= 0, got {seed}")
+    overrides = {"envs": envs, "workers": workers, "steps": steps, "hours": hours, "seed": seed,
+                 "init": init, "checkpoint_minutes": checkpoint_minutes}
+    run = _open_run(resume, profile, multi_dir, robot, name, runs_dir, overrides)
+    from kicklab.training import train_run
+
+    console = Console()
+    started, name = time.monotonic(), run.path.name
+    with Live(Group(Spinner("dots"), _view(None, 0, started, name)), console=console,
+              refresh_per_second=2, transient=False) as live:
+        def on_update(stats, eta):
+            live.update(_view(stats, eta, started, name))
+
+        result = train_run(run, on_update)
+    what = "stopped" if result.interrupted else "finished"
+    console.print(f"{what}: checkpoint and kick saved; kick file [bold]{run.kick_path}[/]")

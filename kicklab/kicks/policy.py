@@ -1,0 +1,99 @@
+"""``PolicyKick``: a trained network from a kick file, acting as a ``Kick``.
+
+The actor of the SB3 policy (hidden layers, activation, ``action_net``) is
+rebuilt in plain torch from the file's tensors; the observation is normalised
+with the stored statistics exactly as SB3's ``VecNormalize`` does, and the
+action is the deterministic mean clipped to [-1, 1], as SB3's
+``predict(obs, deterministic=True)`` returns it.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Mapping
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+import torch
+
+from kicklab.errors import KicklabError
+from kicklab.kickfile import (
+    OBS_CLIP,
+    OBS_EPS,
+    actor_layer_keys,
+    normaliser_stats,
+    read_kick_file,
+)
+from kicklab.layout import LAYOUT_VERSION, ActionMap
+
+ACTIVATIONS: dict[str, type[torch.nn.Module]] = {"tanh": torch.nn.Tanh, "relu": torch.nn.ReLU}
+
+
+def build_actor(tensors: Mapping[str, torch.Tensor], activation: str = "tanh") -> torch.nn.Module:
+    """The actor network (obs -> action mean) of an SB3 MlpPolicy's tensors, for inference."""
+    if activation not in ACTIVATIONS:
+        raise KicklabError(f"unknown activation {activation!r}; known: {', '.join(ACTIVATIONS)}")
+    keys = actor_layer_keys(tensors)
+    modules: list[torch.nn.Module] = []
+    for i, key in enumerate(keys):
+        weight, bias = tensors[f"{key}.weight"], tensors[f"{key}.bias"]
+        layer = torch.nn.Linear(weight.shape[1], weight.shape[0])
+        with torch.no_grad():
+            layer.weight.copy_(weight)
+            layer.bias.copy_(bias)
+        modules.append(layer)
+        if i < len(keys) - 1:
+            modules.append(ACTIVATIONS[activation]())
+    return torch.nn.Sequential(*modules).eval().requires_grad_(False)
+
+
+class PolicyKick:
+    """A trained kick: the policy network of a kick file, with its observation normaliser."""
+
+    def __init__(self, tensors: Mapping[str, torch.Tensor], meta: Mapping[str, Any]) -> None:
+        self.name, self.robot = str(meta["name"]), str(meta["robot"])
+        self.meta = dict(meta)
+        self.obs_size, self.action_size = int(meta["obs_size"]), int(meta["action_size"])
+        self.actor = build_actor(tensors, str(meta["activation"]))
+        stats = normaliser_stats(tensors)
+        self._mean, self._std = (None, None) if stats is None else \
+            (stats[0], np.sqrt(stats[1] + OBS_EPS))
+        self._clip = float(meta.get("obs_clip") or OBS_CLIP)
+        self._ready = False
+
+    @classmethod
+    def from_file(cls, path: str | Path, trust: bool = False) -> PolicyKick:
+        """The kick of a ``.kick`` file (or, trusted, an SB3 ``.zip``) for this layout."""
+        tensors, meta = read_kick_file(path, trust=trust)
+        if meta["layout_version"] != LAYOUT_VERSION:
+            raise KicklabError(f"kick file {path} uses observation layout "
+                               f"{meta['layout_version']}; this kicklab uses layout "
+                               f"{LAYOUT_VERSION}: retrain the kick")
+        return cls(tensors, meta)
+
+    def reset(self, actions: ActionMap) -> None:
+        """Check that the env maps actions as the kick was trained with."""
+        mode = self.meta.get("action_map")
+        if actions.size != self.action_size or mode not in (None, actions.mode):
+            raise KicklabError(f"kick {self.name!r} was trained with action map {mode!r} "
+                               f"({self.action_size} actions); the env uses {actions.mode!r} "
+                               f"({actions.size} actions)")
+        self._ready = True
+
+    def normalise(self, obs: np.ndarray) -> np.ndarray:
+        """The observation as the network saw it (VecNormalize: clip((o - mean) / std))."""
+        if self._mean is None:
+            return np.asarray(obs, dtype=np.float32)
+        z = (np.asarray(obs) - self._mean) / self._std
+        return np.clip(z, -self._clip, self._clip).astype(np.float32)
+
+    def act(self, obs: np.ndarray, cycle: int) -> np.ndarray:
+        """The deterministic action for ``obs``, clipped to [-1, 1] (``cycle`` is unused)."""
+        if not self._ready:
+            raise RuntimeError("PolicyKick.reset(actions) must be called first")
+        if np.shape(obs) != (self.obs_size,):
+            raise KicklabError(f"kick {self.name!r} expects {self.obs_size} observations, "
+                               f"got shape {np.shape(obs)}")
+        with torch.inference_mode():
+            mean = self.actor(torch.from_numpy(self.normalise(obs))).numpy()
+        return np.clip(mean, -1.0, 1.0)

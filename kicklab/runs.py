@@ -1,0 +1,265 @@
+"""Run folders: what a training run writes, and how it is resumed.
+
+``runs/<name>/`` holds ``profile.toml`` (resolved), ``command.txt``, ``seed``,
+``metrics.csv`` (one row per update), ``curve.png``, ``train.log``,
+``checkpoints/latest.pt`` and the kick file ``kick.kick``.  Every write is
+atomic (``kicklab.atomic``), so a crash or a full disk leaves the previous
+checkpoint and kick intact.  Checkpoints hold tensors and plain numbers only
+and are read with ``torch.load(weights_only=True)``: nothing is unpickled.
+"""
+
+from __future__ import annotations
+
+import csv
+import io
+import logging
+import math
+import os
+import time
+from dataclasses import dataclass
+from pathlib import Path
+
+import numpy as np
+import torch
+
+from kicklab import atomic
+from kicklab.errors import KicklabError
+from kicklab.kickfile import load_policy_state, policy_state, read_kick_file, save_kick_file
+from kicklab.layout import LAYOUT_VERSION
+from kicklab.profiles import Profile, load_profile
+
+CHECKPOINT = "checkpoints/latest.pt"
+KICK = "kick.kick"
+RUN_FILES = ("profile.toml", "command.txt", "seed")
+
+
+@dataclass
+class Checkpoint:
+    """Counters of a run, saved with its tensors so that a resume continues them."""
+
+    update: int = 0
+    steps: int = 0
+    episodes: int = 0
+    wall_s: float = 0.0
+    blob: dict | None = None  #: the tensors (policy, optimizer, normaliser, RNG)
+
+
+class RunFolder:
+    """One training run's folder."""
+
+    def __init__(self, path: str | Path) -> None:
+        self.path = Path(path)
+
+    # --- creating and opening -------------------------------------------------------------
+    @classmethod
+    def create(cls, root: str | Path, name: str, profile: Profile, command: str) -> RunFolder:
+        """A new run folder; an existing run of that name is an error (use --resume)."""
+        run = cls(Path(root) / name)
+        if profile.init:
+            check_init(profile)
+        if (run.path / "profile.toml").exists():
+            raise KicklabError(f"run {run.path} exists; resume it with --resume {run.path} "
+                               "or pick another --name")
+        try:
+            (run.path / "checkpoints").mkdir(parents=True, exist_ok=True)
+        except OSError as e:
+            raise KicklabError(f"cannot create run folder {run.path}: {e.strerror}") from None
+        if not os.access(run.path, os.W_OK):
+            raise KicklabError(f"run folder {run.path} is not writable")
+        atomic.write_text(run.path / "profile.toml", profile.to_toml())
+        atomic.write_text(run.path / "command.txt", command + "\n")
+        atomic.write_text(run.path / "seed", f"{profile.seed}\n")
+        return run
+
+    @classmethod
+    def open(cls, path: str | Path) -> RunFolder:
+        """An existing run folder; anything else is an error naming what is missing."""
+        run = cls(path)
+        if not run.path.is_dir():
+            raise KicklabError(f"--resume {path}: no such folder")
+        missing = [f for f in RUN_FILES if not (run.path / f).is_file()]
+        if missing:
+            raise KicklabError(f"--resume {path}: not a kicklab run (missing {', '.join(missing)})")
+        return run
+
+    def profile(self) -> Profile:
+        """The resolved profile the run uses."""
+        return load_profile(str(self.path / "profile.toml"))
+
+    def update_profile(self, profile: Profile) -> None:
+        """Replace the resolved profile (a resume that extends the budget)."""
+        atomic.write_text(self.path / "profile.toml", profile.to_toml())
+
+    def command(self) -> str:
+        """The command that created the run."""
+        return (self.path / "command.txt").read_text().strip()
+
+    def logger(self) -> logging.Logger:
+        """A logger writing to ``train.log`` (appending across resumes)."""
+        log = logging.getLogger(f"kicklab.run.{self.path.resolve()}")
+        if not log.handlers:
+            h = logging.FileHandler(self.path / "train.log")
+            h.setFormatter(logging.Formatter("%(asctime)s %(levelname)s %(message)s"))
+            log.addHandler(h)
+            log.setLevel(logging.INFO)
+            log.propagate = False
+        return log
+
+    @property
+    def kick_path(self) -> Path:
+        """The run's kick file (written at every checkpoint and at the end)."""
+        return self.path / KICK
+
+    # --- checkpoints ----------------------------------------------------------------------
+    def latest_checkpoint(self) -> Checkpoint | None:
+        """The last checkpoint, or None for a fresh run."""
+        path = self.path / CHECKPOINT
+        if not path.exists():
+            return None
+        try:
+            blob = torch.load(path, weights_only=True)
+        except Exception as e:  # a corrupt file: say so instead of a traceback
+            raise KicklabError(f"checkpoint {path} is unreadable: {e}") from None
+        c = blob["counters"]
+        return Checkpoint(int(c["update"]), int(c["steps"]), int(c["episodes"]),
+                          float(c["wall_s"]), blob)
+
+    def start_state(self, model, norm, ckpt: Checkpoint | None, log: logging.Logger) -> Checkpoint:
+        """Load a checkpoint (resume) or the profile's init kick into the model; the counters."""
+        if ckpt is not None:
+            _restore(model, norm, ckpt.blob)
+            self.truncate_metrics(ckpt.update)
+            log.info("resumed at update %d, %d steps", ckpt.update, ckpt.steps)
+            return ckpt
+        profile = self.profile()
+        if profile.init:
+            init = profile.init
+            tensors, meta = check_init(profile)
+            load_policy_state(model, tensors, meta)
+            if norm.enabled and "obs_rms.mean" in tensors:
+                norm.rms.mean = tensors["obs_rms.mean"].double().numpy().copy()
+                norm.rms.var = tensors["obs_rms.var"].double().numpy().copy()
+                norm.rms.count = 1e4  # a trained kick's stats: one rollout must not swamp them
+            log.info("initialised from kick %s (%s)", init, meta.get("name"))
+        return Checkpoint()
+
+    def save(self, model, norm, state: Checkpoint, stats) -> None:
+        """Write the checkpoint, the kick file and the curve, each atomically."""
+        blob = _snapshot(model, norm, state)
+        atomic.write_with(self.path / CHECKPOINT, lambda tmp: torch.save(blob, tmp))
+        self.save_kick(model, norm, state, stats)
+        self.plot()
+
+    def save_kick(self, model, norm, state: Checkpoint, stats) -> None:
+        """The kick file of the current policy, with the run's metadata."""
+        profile = self.profile()
+        meta = {"name": self.path.name, "robot": profile.robot, "task": profile.task,
+                "layout_version": LAYOUT_VERSION, "action_map": profile.action_map,
+                "net_arch": list(profile.net_arch), "activation": "tanh",
+                "obs_size": int(model.observation_space.shape[0]),
+                "action_size": int(model.action_space.shape[0]),
+                "profile": profile.to_dict(), "command": self.command(), "seed": profile.seed,
+                "metrics": {"update": state.update, "steps": state.steps,
+                            "episodes": state.episodes, "wall_s": round(state.wall_s, 1),
+                            **({} if stats is None else _finite(stats.row()))}}
+        save_kick_file(self.kick_path, policy_state(model), meta, norm.stats())
+
+    # --- metrics --------------------------------------------------------------------------
+    def append_metrics(self, stats) -> None:
+        """Add one row to metrics.csv (header on the first)."""
+        path = self.path / "metrics.csv"
+        row = stats.row()
+        new = not path.exists()
+        with open(path, "a", newline="") as fh:
+            w = csv.DictWriter(fh, fieldnames=list(row))
+            if new:
+                w.writeheader()
+            w.writerow(row)
+            fh.flush()
+
+    def metrics(self) -> list[dict[str, float]]:
+        """The rows of metrics.csv as floats."""
+        path = self.path / "metrics.csv"
+        if not path.exists():
+            return []
+        with open(path, newline="") as fh:
+            return [{k: float(v) for k, v in r.items()} for r in csv.DictReader(fh)]
+
+    def truncate_metrics(self, update: int) -> None:
+        """Drop rows after ``update`` (they were logged after the checkpoint resumed from)."""
+        rows = [r for r in self.metrics() if r["update"] <= update]
+        if not rows:
+            return
+        buf = io.StringIO()
+        w = csv.DictWriter(buf, fieldnames=list(rows[0]))
+        w.writeheader()
+        for r in rows:
+            w.writerow({k: (int(v) if k in ("update", "steps", "episodes") else v)
+                        for k, v in r.items()})
+        atomic.write_text(self.path / "metrics.csv", buf.getvalue())
+
+    def plot(self) -> None:
+        """Redraw curve.png from metrics.csv."""
+        from kicklab.plots import training_curve
+
+        rows = self.metrics()
+        if rows:
+            atomic.write_with(self.path / "curve.png",
+                              lambda tmp: training_curve(rows, tmp, title=self.path.name))
+
+
+def check_init(profile: Profile) -> tuple[dict, dict]:
+    """The tensors and metadata of the profile's init kick; another robot's kick is an error."""
+    tensors, meta = read_kick_file(_kick_ref(profile.init))
+    if meta.get("robot") != profile.robot:
+        raise KicklabError(f"--init {profile.init}: a kick for robot {meta.get('robot')!r}, "
+                           f"this run trains {profile.robot!r}")
+    return tensors, meta
+
+
+def _kick_ref(init: str) -> Path:
+    """A kick reference for --init: a bundled trained kick name or a path."""
+    from kicklab.kicks import bundled_kicks
+
+    bundled = bundled_kicks()
+    if init in bundled:
+        return bundled[init]
+    path = Path(init)
+    if not path.exists():
+        raise KicklabError(f"--init {init}: no such kick file; bundled: {', '.join(bundled)}")
+    return path
+
+
+def _finite(row: dict) -> dict:
+    return {k: float(v) for k, v in row.items() if isinstance(v, (int, float)) and math.isfinite(v)}
+
+
+def _snapshot(model, norm, state: Checkpoint) -> dict:
+    """Everything a resume needs, as tensors and plain numbers."""
+    np_state = np.random.get_state()
+    blob = {"counters": {"update": state.update, "steps": state.steps,
+                         "episodes": state.episodes, "wall_s": state.wall_s,
+                         "saved": time.time()},
+            "policy": model.policy.state_dict(),
+            "optimizer": model.policy.optimizer.state_dict(),
+            "torch_rng": torch.get_rng_state(),
+            "numpy_rng": {"keys": torch.as_tensor(np_state[1].astype(np.int64)),
+                          "pos": int(np_state[2]), "has_gauss": int(np_state[3]),
+                          "cached_gaussian": float(np_state[4])}}
+    if norm.enabled:
+        blob["obs_rms"] = {"mean": torch.as_tensor(norm.rms.mean),
+                           "var": torch.as_tensor(norm.rms.var), "count": float(norm.rms.count)}
+    return blob
+
+
+def _restore(model, norm, blob: dict) -> None:
+    model.policy.load_state_dict(blob["policy"])
+    model.policy.optimizer.load_state_dict(blob["optimizer"])
+    torch.set_rng_state(blob["torch_rng"])
+    r = blob["numpy_rng"]
+    np.random.set_state(("MT19937", r["keys"].numpy().astype(np.uint32), r["pos"],
+                         r["has_gauss"], r["cached_gaussian"]))
+    if norm.enabled and "obs_rms" in blob:
+        norm.rms.mean = blob["obs_rms"]["mean"].numpy().copy()
+        norm.rms.var = blob["obs_rms"]["var"].numpy().copy()
+        norm.rms.count = blob["obs_rms"]["count"]

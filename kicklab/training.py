@@ -1,0 +1,324 @@
+"""PPO on the kick task, with rollouts collected by the async env pool.
+
+``train_run`` reads top to bottom: build the pool and the SB3 ``PPO`` model,
+then per update *collect* complete episodes from whichever envs are ready,
+turn them into a rollout buffer (per-episode *advantages*), *update* with SB3's
+own ``PPO.train``, and *log* a metrics row; a checkpoint and the kick file are
+written every ``checkpoint_minutes`` and at the end.  Ctrl-C (SIGINT) or
+SIGTERM stops after the current phase with a checkpoint and the kick saved.
+
+Only real, complete transitions enter a rollout; the observation normaliser
+sees only real observations; ``num_timesteps`` counts real transitions.
+Episodes still in flight when a rollout is complete continue into the next
+rollout with the log-probabilities of the policy that acted (PPO's clipped
+ratio covers that one update of lag); their values are recomputed with the
+current value net before the advantages.
+"""
+
+from __future__ import annotations
+
+import contextlib
+import functools
+import logging
+import math
+import signal
+import time
+from collections.abc import Callable, Iterator
+from dataclasses import asdict, dataclass, field
+
+import numpy as np
+import torch
+from gymnasium import spaces
+from stable_baselines3 import PPO
+from stable_baselines3.common.buffers import RolloutBuffer
+from stable_baselines3.common.logger import configure
+from stable_baselines3.common.running_mean_std import RunningMeanStd
+from stable_baselines3.common.vec_env import VecEnv
+
+from kicklab.env import make_env
+from kicklab.pool import EnvPool, Episode
+from kicklab.profiles import Profile
+from kicklab.runs import Checkpoint, RunFolder
+
+LEARNER_THREADS = 1
+OBS_CLIP = 10.0  #: normalised observations are clipped to +-10, as SB3's VecNormalize
+OBS_EPS = 1e-8
+LOSS_KEYS = ("policy_gradient_loss", "value_loss", "entropy_loss", "approx_kl", "clip_fraction",
+             "std")
+
+
+class Interrupted(Exception):
+    """Raised inside collection when a stop was requested (Ctrl-C or SIGTERM)."""
+
+
+@dataclass
+class UpdateStats:
+    """One row of metrics.csv: the state of training after a PPO update."""
+
+    update: int
+    steps: int
+    episodes: int
+    wall_s: float
+    episodes_per_s: float
+    mean_reward: float
+    mean_distance: float
+    falls_per_100: float
+    rollout_steps: int
+    dropped_episodes: int
+    restarts: int
+    losses: dict[str, float] = field(default_factory=dict)
+
+    def row(self) -> dict[str, float]:
+        """Flat dict for the CSV."""
+        out = {k: v for k, v in asdict(self).items() if k != "losses"}
+        out.update({k: self.losses.get(k, math.nan) for k in LOSS_KEYS})
+        return out
+
+
+@dataclass
+class TrainResult:
+    """How a run ended."""
+
+    run: RunFolder
+    stats: UpdateStats | None
+    interrupted: bool
+
+
+class _PoolSpaces(VecEnv):
+    """The pool's spaces in the VecEnv shape SB3's constructor wants; stepping goes through
+    ``EnvPool.collect`` instead, so the VecEnv stepping methods are not available."""
+
+    def __init__(self, observation_space: spaces.Box, action_space: spaces.Box) -> None:
+        super().__init__(1, observation_space, action_space)
+
+    def _unavailable(self, *_args, **_kwargs):
+        raise RuntimeError("kicklab's PPO collects rollouts with EnvPool.collect")
+
+    def get_attr(self, attr_name: str, indices=None) -> list:
+        """No env attributes live here (SB3 asks for ``render_mode``)."""
+        return [None]
+
+    def env_is_wrapped(self, wrapper_class, indices=None) -> list[bool]:
+        """The pool's envs are plain KickEnvs."""
+        return [False]
+
+    def close(self) -> None:
+        """Nothing to close; the pool owns the envs."""
+
+    reset = step_async = step_wait = set_attr = env_method = _unavailable
+
+
+def pool_env(env_kwargs: dict, env_id: int):
+    """Build env ``env_id`` of the pool (module level, so it pickles to the workers)."""
+    return make_env(**env_kwargs)
+
+
+def ppo_kwargs(profile: Profile, seed: int) -> dict:
+    """SB3 PPO's arguments from a profile (batch size converted in ``Profile``)."""
+    net = list(profile.net_arch)
+    return {"learning_rate": profile.learning_rate, "n_steps": profile.rollout_steps,
+            "batch_size": profile.batch_size, "n_epochs": profile.n_epochs,
+            "gamma": profile.gamma, "gae_lambda": profile.gae_lambda,
+            "clip_range": profile.clip_range, "ent_coef": profile.ent_coef,
+            "vf_coef": profile.vf_coef, "max_grad_norm": profile.max_grad_norm, "seed": seed,
+            "device": "cpu",
+            "policy_kwargs": {"net_arch": {"pi": net, "vf": net}, "activation_fn": torch.nn.Tanh,
+                              "log_std_init": math.log(profile.init_std)}}
+
+
+def build_model(profile: Profile, observation_space, action_space, seed: int) -> PPO:
+    """SB3 PPO with the profile's hyperparameters, for rollouts from the pool."""
+    model = PPO("MlpPolicy", _PoolSpaces(observation_space, action_space),
+                **ppo_kwargs(profile, seed))
+    model.set_logger(configure(None, []))
+    return model
+
+
+class Normaliser:
+    """Running mean/std of real observations (SB3's RunningMeanStd), clipped like VecNormalize."""
+
+    def __init__(self, size: int, enabled: bool) -> None:
+        self.rms = RunningMeanStd(shape=(size,))
+        self.enabled = enabled
+
+    def __call__(self, obs: np.ndarray) -> np.ndarray:
+        if not self.enabled:
+            return obs.astype(np.float32)
+        z = (obs - self.rms.mean) / np.sqrt(self.rms.var + OBS_EPS)
+        return np.clip(z, -OBS_CLIP, OBS_CLIP).astype(np.float32)
+
+    def update(self, episodes: list[Episode]) -> None:
+        """Add the real observations of these episodes."""
+        if self.enabled and episodes:
+            self.rms.update(np.concatenate([e.obs for e in episodes]))
+
+    def stats(self) -> tuple[np.ndarray, np.ndarray] | None:
+        """(mean, var), or None when normalisation is off."""
+        return (self.rms.mean.copy(), self.rms.var.copy()) if self.enabled else None
+
+
+def policy_fn(model: PPO, norm: Normaliser, stop: Callable[[], bool]):
+    """The pool's policy: sample actions for a batch of ready envs, keep what PPO needs."""
+
+    def act(obs: np.ndarray) -> tuple[np.ndarray, dict[str, np.ndarray]]:
+        if stop():
+            raise Interrupted
+        nobs = norm(obs)
+        with torch.no_grad():
+            actions, _, log_prob = model.policy(torch.as_tensor(nobs))
+        return actions.numpy(), {"nobs": nobs, "log_prob": log_prob.numpy()}
+
+    return act
+
+
+def episodes_to_buffer(model: PPO, episodes: list[Episode]) -> RolloutBuffer:
+    """A rollout buffer of these complete episodes, back to back, with per-episode GAE."""
+    obs = np.concatenate([e.extras["nobs"] for e in episodes])
+    n = len(obs)
+    buf = RolloutBuffer(n, model.observation_space, model.action_space, device="cpu",
+                        gae_lambda=model.gae_lambda, gamma=model.gamma, n_envs=1)
+    starts = np.zeros(n, np.float32)
+    starts[np.cumsum([0] + [len(e) for e in episodes[:-1]])] = 1.0
+    with torch.no_grad():
+        values = model.policy.predict_values(torch.as_tensor(obs)).numpy().ravel()
+    buf.observations[:, 0] = obs
+    buf.actions[:, 0] = np.concatenate([e.actions for e in episodes])
+    buf.rewards[:, 0] = _rewards(model, episodes)
+    buf.episode_starts[:, 0] = starts
+    buf.values[:, 0] = values
+    buf.log_probs[:, 0] = np.concatenate([e.extras["log_prob"] for e in episodes])
+    buf.pos, buf.full = n, True
+    buf.compute_returns_and_advantage(torch.zeros(1), np.ones(1, dtype=bool))
+    return buf
+
+
+def _rewards(model: PPO, episodes: list[Episode]) -> np.ndarray:
+    """Rewards, with a truncated episode's last reward bootstrapped from its final value."""
+    rewards = [e.rewards.astype(np.float32).copy() for e in episodes]
+    for r, e in zip(rewards, episodes):
+        if e.truncated and not e.terminated:
+            final = torch.as_tensor(e.extras["nobs"][-1:])
+            with torch.no_grad():
+                r[-1] += model.gamma * float(model.policy.predict_values(final))
+    return np.concatenate(rewards)
+
+
+def update(model: PPO, buffer: RolloutBuffer, steps_total: int, steps_budget: int) -> dict:
+    """One PPO update (SB3's ``train``) on ``buffer``; the logged losses."""
+    model.rollout_buffer = buffer
+    model.num_timesteps = steps_total
+    model._update_current_progress_remaining(steps_total, max(steps_budget, steps_total))
+    model.train()
+    values = model.logger.name_to_value
+    out = {k: float(values.get(f"train/{k}", math.nan)) for k in LOSS_KEYS}
+    model.logger.dump(steps_total)
+    return out
+
+
+def episode_summary(episodes: list[Episode]) -> tuple[float, float, float]:
+    """(mean reward, mean kick distance, falls per 100) of complete episodes."""
+    rewards = [float(e.rewards.sum()) for e in episodes]
+    dist = [float(e.info.get("distance", math.nan)) for e in episodes]
+    falls = [bool(e.info.get("fell", False)) for e in episodes]
+    return float(np.mean(rewards)), float(np.nanmean(dist)), 100.0 * float(np.mean(falls))
+
+
+@contextlib.contextmanager
+def stop_requests() -> Iterator[Callable[[], bool]]:
+    """Turn SIGINT and SIGTERM into a flag the loop polls; handlers restored on exit."""
+    flag = {"stop": False}
+
+    def handler(signum, frame):
+        flag["stop"] = True
+
+    old = {s: signal.signal(s, handler) for s in (signal.SIGINT, signal.SIGTERM)}
+    try:
+        yield lambda: flag["stop"]
+    finally:
+        for s, h in old.items():
+            signal.signal(s, h)
+
+
+class Budget:
+    """When to stop: a number of real transitions, or wall hours (which win when given)."""
+
+    def __init__(self, profile: Profile, start_steps: int, start_wall: float) -> None:
+        self.steps, self.hours = profile.steps, profile.hours
+        self.start_steps, self.start_wall = start_steps, start_wall
+
+    def done(self, steps: int, wall_s: float) -> bool:
+        """True when the budget is used up."""
+        if self.hours:
+            return wall_s >= self.hours * 3600.0
+        return steps >= self.steps
+
+    def eta_s(self, steps: int, wall_s: float) -> float:
+        """Seconds left, estimated from the rate so far."""
+        if self.hours:
+            return max(0.0, self.hours * 3600.0 - wall_s)
+        rate = (steps - self.start_steps) / max(wall_s - self.start_wall, 1e-9)
+        return max(0.0, (self.steps - steps) / rate) if rate > 0 else math.inf
+
+
+def train_run(run: RunFolder, on_update: Callable[[UpdateStats, float], None] | None = None,
+              log: logging.Logger | None = None, pool_mode: str = "async") -> TrainResult:
+    """Train (or resume) the run in ``run``; returns when the budget is spent or on a stop.
+
+    ``pool_mode`` "sync" steps the envs in lockstep (the pool's twin, for benchmarks).
+    """
+    profile = run.profile()
+    log = log or run.logger()
+    # one learner thread: the workers own the cores, and two torch threads contending with
+    # them made an update 30x slower (Adam's sqrt spin-waiting) on this 2-core machine
+    torch.set_num_threads(LEARNER_THREADS)
+    ckpt = run.latest_checkpoint()
+    pool_seed = profile.seed * 1_000_003 + (ckpt.update if ckpt else 0)
+    env_fn = functools.partial(pool_env, profile.env_kwargs())
+    with EnvPool(env_fn, profile.envs, profile.workers, seed=pool_seed, mode=pool_mode) as pool, \
+            stop_requests() as stop:
+        model = build_model(profile, pool.observation_space, pool.action_space, profile.seed)
+        norm = Normaliser(pool.observation_space.shape[0], profile.normalize_obs)
+        state = run.start_state(model, norm, ckpt, log)
+        return _loop(run, profile, pool, model, norm, state, stop, on_update, log)
+
+
+def _loop(run, profile, pool, model, norm, state: Checkpoint, stop, on_update, log) -> TrainResult:
+    budget = Budget(profile, state.steps, state.wall_s)
+    t0, last_ckpt, stats = time.monotonic() - state.wall_s, time.monotonic(), None
+    act = policy_fn(model, norm, stop)
+    while not budget.done(state.steps, time.monotonic() - t0) and not stop():
+        try:
+            episodes = pool.collect(act, profile.rollout_steps)  # collect
+        except Interrupted:
+            break
+        norm.update(episodes)
+        buffer = episodes_to_buffer(model, episodes)  # advantages
+        state.steps += buffer.buffer_size
+        state.episodes += len(episodes)
+        losses = update(model, buffer, state.steps, profile.steps or state.steps)  # update
+        state.update += 1
+        state.wall_s = time.monotonic() - t0
+        stats = _stats(state, episodes, pool, losses, buffer.buffer_size)
+        run.append_metrics(stats)  # log
+        log.info("update %d: %s", stats.update, stats.row())
+        if on_update:
+            on_update(stats, budget.eta_s(state.steps, state.wall_s))
+        if time.monotonic() - last_ckpt >= profile.checkpoint_minutes * 60.0:
+            run.save(model, norm, state, stats)
+            last_ckpt = time.monotonic()
+    state.wall_s = time.monotonic() - t0
+    run.save(model, norm, state, stats)
+    interrupted = stop()
+    log.info("%s after %d updates, %d steps", "stopped" if interrupted else "finished",
+             state.update, state.steps)
+    return TrainResult(run, stats, interrupted)
+
+
+def _stats(state: Checkpoint, episodes: list[Episode], pool: EnvPool, losses: dict,
+           rollout: int) -> UpdateStats:
+    reward, distance, falls = episode_summary(episodes)
+    pool_stats = pool.stats()
+    return UpdateStats(state.update, state.steps, state.episodes, state.wall_s,
+                       state.episodes / max(state.wall_s, 1e-9), reward, distance, falls, rollout,
+                       int(pool_stats.get("dropped_episodes", 0)),
+                       int(pool_stats.get("restarts", 0)), losses)

@@ -1,0 +1,188 @@
+"""`kicklab train`: a real quick PPO run through the CLI, resume, Ctrl-C, bad input."""
+
+from __future__ import annotations
+
+import os
+import signal
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+import pytest
+
+from kicklab.cli import cli
+from kicklab.kicks import load_kick
+from kicklab.runs import RunFolder
+from tests.commands.checks import assert_one_line_error
+
+QUICK = ["train", "--profile", "quick", "--runs-dir", "runs"]
+
+
+
+
+@pytest.fixture(scope="module")
+def quick_run(tmp_path_factory) -> Path:
+    """One real `kicklab train --profile quick` run, shared by the tests that read it."""
+    root = tmp_path_factory.mktemp("train")
+    from click.testing import CliRunner
+
+    cwd = os.getcwd()
+    os.chdir(root)
+    try:
+        result = CliRunner().invoke(cli, [*QUICK, "--name", "q", "--steps", "256"])
+    finally:
+        os.chdir(cwd)
+    assert result.exit_code == 0, result.output
+    return root / "runs" / "q"
+
+
+def test_quick_run_writes_the_run_folder(quick_run):
+    """A run folder holds profile, command, seed, metrics, curve, log, checkpoint and kick."""
+    for name in ("profile.toml", "command.txt", "seed", "metrics.csv", "curve.png", "train.log",
+                 "checkpoints/latest.pt", "kick.kick"):
+        assert (quick_run / name).is_file(), name
+    assert "train --profile quick" in (quick_run / "command.txt").read_text()
+
+
+def test_steps_count_real_transitions(quick_run):
+    """The step counter is the sum of the rollouts' real transitions and reaches the budget."""
+    rows = RunFolder(quick_run).metrics()
+    assert rows and rows[-1]["steps"] >= 256
+    assert rows[-1]["steps"] == sum(r["rollout_steps"] for r in rows)
+
+
+def test_kick_file_plays_an_episode(quick_run):
+    """The run's kick file loads through load_kick and plays a full episode."""
+    from kicklab.env import make_env
+    from kicklab.episodes import run_episode
+
+    kick = load_kick(str(quick_run / "kick.kick"), "naotoe")
+    env = make_env("naotoe", "straight")
+    result = run_episode(env, kick, seed=5)
+    env.close()
+    assert result.stable_cycles >= 0 and result.distance >= 0
+
+
+def test_resume_continues_the_step_count(quick_run, tmp_path, runner):
+    """--resume with a larger budget starts from the checkpoint's steps and goes on."""
+    import shutil
+
+    run = tmp_path / "runs" / "r"
+    shutil.copytree(quick_run, run)
+    before = RunFolder(run).metrics()[-1]
+    result = runner.invoke(cli, ["train", "--resume", str(run), "--steps",
+                                 str(int(before["steps"]) + 256)])
+    assert result.exit_code == 0, result.output
+    rows = RunFolder(run).metrics()
+    assert rows[len(RunFolder(quick_run).metrics()) - 1] == before
+    assert rows[-1]["update"] > before["update"] and rows[-1]["steps"] > before["steps"]
+    assert "resumed at update" in (run / "train.log").read_text()
+
+
+def test_init_from_a_kick_file(quick_run, runner):
+    """--init takes a kick file: the new run starts from its weights."""
+    result = runner.invoke(cli, [*QUICK, "--name", "i", "--steps", "128", "--init",
+                                 str(quick_run / "kick.kick")])
+    assert result.exit_code == 0, result.output
+    assert "initialised from kick" in Path("runs/i/train.log").read_text()
+
+
+def test_ctrl_c_saves_a_valid_kick(tmp_path):
+    """SIGINT to a running `kicklab train` saves a checkpoint and the kick, then exits 0."""
+    proc = subprocess.Popen([sys.executable, "-m", "kicklab.cli", *QUICK, "--name", "c",
+                             "--steps", "1000000"], cwd=tmp_path, stdout=subprocess.PIPE,
+                            stderr=subprocess.PIPE, text=True)
+    metrics = tmp_path / "runs" / "c" / "metrics.csv"
+    deadline = time.monotonic() + 120
+    while not metrics.exists() and time.monotonic() < deadline and proc.poll() is None:
+        time.sleep(0.2)
+    proc.send_signal(signal.SIGINT)
+    out, err = proc.communicate(timeout=60)
+    assert proc.returncode == 0, err
+    assert "stopped" in out
+    kick = load_kick(str(tmp_path / "runs" / "c" / "kick.kick"), "naotoe")
+    assert kick.robot == "naotoe"
+    assert RunFolder(tmp_path / "runs" / "c").latest_checkpoint().update >= 1
+
+
+@pytest.mark.parametrize("args, needle", [
+    (["--profile", "nosuch"], "nosuch"),
+    (["--envs", "0"], "envs"),
+    (["--envs", "2", "--workers", "3"], "workers"),
+    (["--robot", "asimo"], "naotoe"),
+    (["--seed", "-1"], "--seed"),
+    (["--steps", "0"], "steps"),
+    (["--hours", "-1"], "hours"),
+])
+def test_bad_option_is_one_line_exit_2(runner, args, needle):
+    """Each bad training option fails with one `error:` line, exit 2, and no run folder."""
+    result = runner.invoke(cli, ["train", *args])
+    assert_one_line_error(result, needle)
+    assert not any(Path("runs").glob("*/kick.kick"))
+
+
+def test_corrupt_profile_file(runner):
+    """A profile file that is not TOML is one error line naming the file."""
+    Path("bad.toml").write_text("learning_rate = = 3\n")
+    assert_one_line_error(runner.invoke(cli, ["train", "--profile", "bad.toml"]), "bad.toml")
+
+
+def test_unknown_profile_key(runner):
+    """An unknown key in a profile names the key and the file."""
+    Path("odd.toml").write_text('name = "odd"\nlearning_rat = 0.1\n')
+    assert_one_line_error(runner.invoke(cli, ["train", "--profile", "odd.toml"]),
+                           "learning_rat", "odd.toml")
+
+
+def test_resume_of_a_folder_that_is_not_a_run(runner):
+    """--resume of a folder without a run's files says it is not a run."""
+    Path("notarun").mkdir()
+    result = runner.invoke(cli, ["train", "--resume", "notarun"])
+    assert_one_line_error(result, "not a kicklab run")
+
+
+def test_init_with_a_kick_for_another_robot(quick_run, runner):
+    """--init with a NAOToe kick for a NAO run is refused before training."""
+    result = runner.invoke(cli, [*QUICK, "--robot", "nao", "--name", "n", "--init",
+                                 str(quick_run / "kick.kick")])
+    assert_one_line_error(result, "naotoe", "nao")
+
+
+def test_unwritable_runs_folder(runner):
+    """A runs folder that cannot be created (its parent is a file) is one error line."""
+    Path("afile").write_text("not a folder\n")
+    result = runner.invoke(cli, ["train", "--profile", "quick", "--runs-dir", "afile/runs"])
+    assert_one_line_error(result, "afile/runs")
+
+
+def test_disk_full_during_checkpoint_keeps_the_old_one(quick_run, tmp_path, monkeypatch):
+    """A write that fails midway (disk full) leaves the old checkpoint intact and no temp file."""
+    import errno
+    import shutil
+
+    import torch
+
+    run_path = tmp_path / "full"
+    shutil.copytree(quick_run, run_path)
+    ckpt = run_path / "checkpoints" / "latest.pt"
+    before = ckpt.read_bytes()
+
+    def full_disk(obj, f, *a, **k):
+        open(f, "wb").write(b"partial")
+        raise OSError(errno.ENOSPC, "No space left on device")
+
+    from kicklab.env import make_env
+    from kicklab.runs import Checkpoint
+    from kicklab.training import Normaliser, build_model
+
+    run = RunFolder(run_path)
+    env = make_env("naotoe", "straight")
+    model = build_model(run.profile(), env.observation_space, env.action_space, 0)
+    env.close()
+    monkeypatch.setattr(torch, "save", full_disk)
+    with pytest.raises(OSError):
+        run.save(model, Normaliser(120, True), Checkpoint(update=99), None)
+    assert ckpt.read_bytes() == before
+    assert list(ckpt.parent.iterdir()) == [ckpt]
+    assert RunFolder(run_path).latest_checkpoint().update >= 1

@@ -1,0 +1,33 @@
+"""Reward terms: pure functions and the fall-credit option."""
+
+import numpy as np
+
+from kicklab.env import make_env
+from kicklab.rewards import credit_on_fall, fall_term, straight_terms, total
+
+
+def test_fall_term_bounds():
+    """The fall term is 0 for 88 stable cycles and -1 for none."""
+    assert fall_term(88) == 0.0 and fall_term(0) == -1.0
+
+
+def test_credit_on_fall_scales_all_but_fall():
+    """With credit c, a fall keeps c of the distance terms and all of the fall term."""
+    terms = straight_terms((4.0, -1.0), 30)
+    scaled = credit_on_fall(terms, True, 0.0)
+    assert scaled == {"forward": 0.0, "lateral": -0.0, "fall": terms["fall"]}
+    assert credit_on_fall(terms, False, 0.0) == terms
+
+
+def test_env_no_credit_for_falling_kick():
+    """An env with fall_credit 0 pays only the fall term for a kick that falls."""
+    env = make_env("naotoe", "straight", fall_credit=0.0)
+    env.reset(seed=3)
+    done, k = False, 0
+    while not done:  # a wild alternating action tips the robot over
+        obs, reward, done, _, info = env.step(np.full(env.action_space.shape, (-1) ** k))
+        k += 1
+    env.close()
+    assert info["fell"]
+    assert info["reward_terms"]["forward"] == 0.0
+    assert reward == total(info["reward_terms"], {"forward": 1, "lateral": 1, "fall": 1})
