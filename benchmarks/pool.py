@@ -111,7 +111,9 @@ def main() -> None:
     ap.add_argument("--profile", default="straight")
     ap.add_argument("--n-steps", type=int, default=None, help="override the profile's n_steps")
     args = ap.parse_args()
-    base = load_profile(args.profile).with_overrides(workers=args.workers, n_steps=args.n_steps)
+    # no --init: cloning a start kick would take part of each row's wall time
+    base = load_profile(args.profile).with_overrides(workers=args.workers, n_steps=args.n_steps,
+                                                     init="")
     ideal = ideal_rate(base, args.workers, 30.0)
     print(f"profile {args.profile}, {args.minutes:g} min per row, {args.workers} workers; "
           f"ideal rate (sum of {args.workers} single-env rates) {ideal:.1f} episodes/s")

@@ -90,8 +90,11 @@ def _record(env, kick, seeds: list[int], renderer: Renderer, sinks, progress: Pr
               show_default=True, help="Camera placement.")
 @click.option("--frames", "frames_dir", type=click.Path(path_type=Path),
               help="Also write every frame as a PNG into this directory.")
+@click.option("--trust", is_flag=True,
+              help="Allow a kick file that needs unpickling (an SB3 .zip); only for files "
+                   "you trust.")
 def command(out: Path, kick_ref: str, robot: str, task: str, seed: int, episodes: int,
-            size: tuple[int, int], camera: str, frames_dir: Path | None) -> None:
+            size: tuple[int, int], camera: str, frames_dir: Path | None, trust: bool) -> None:
     """Render episodes of a kick to OUT (an .mp4 video, 50 frames per second)."""
     check_writable(out, ".mp4")
     if frames_dir is not None:
@@ -100,7 +103,7 @@ def command(out: Path, kick_ref: str, robot: str, task: str, seed: int, episodes
     from kicklab.env import make_env  # heavy imports only once the input is checked
     from kicklab.kicks import load_kick
 
-    kick = load_kick(kick_ref, robot)
+    kick = load_kick(kick_ref, robot, trust=trust)
     env = make_env(robot, task, with_field=True)
     console = Console()
     try:

@@ -72,7 +72,7 @@ def _command_line() -> str:
     return " ".join(parts)
 
 
-def _open_run(resume, profile, multi_dir, robot, name, runs_dir, overrides):
+def _open_run(resume, profile, multi_dir, robot, name, runs_dir, overrides, trust):
     from kicklab.runs import RunFolder
 
     command = _command_line()
@@ -88,7 +88,7 @@ def _open_run(resume, profile, multi_dir, robot, name, runs_dir, overrides):
         return run
     resolved = _resolve(profile, multi_dir, robot, overrides)
     name = name or f"{resolved.name}-{time.strftime('%Y%m%d-%H%M%S')}"
-    return RunFolder.create(runs_dir, name, resolved, command)
+    return RunFolder.create(runs_dir, name, resolved, command, trust=trust)
 
 
 @click.command()
@@ -109,14 +109,16 @@ def _open_run(resume, profile, multi_dir, robot, name, runs_dir, overrides):
               help="where the env workers run")
 @click.option("--runs-dir", default="runs", show_default=True, help="parent of run folders")
 @click.option("--checkpoint-minutes", type=float, help="minutes between checkpoints")
+@click.option("--trust", is_flag=True, help="allow an --init kick file that needs unpickling "
+              "(an SB3 .zip); only for files you trust")
 def command(profile, multi_dir, robot, envs, workers, steps, hours, seed, name, init, resume,
-            backend, runs_dir, checkpoint_minutes) -> None:
+            backend, runs_dir, checkpoint_minutes, trust) -> None:
     """Train a kick with PPO; writes runs/NAME/ (profile, metrics, curve, checkpoints, kick)."""
     if seed is not None and seed < 0:
         raise KicklabError(f"--seed must be >= 0, got {seed}")
     overrides = {"envs": envs, "workers": workers, "steps": steps, "hours": hours, "seed": seed,
                  "init": init, "checkpoint_minutes": checkpoint_minutes}
-    run = _open_run(resume, profile, multi_dir, robot, name, runs_dir, overrides)
+    run = _open_run(resume, profile, multi_dir, robot, name, runs_dir, overrides, trust)
     from kicklab.training import train_run
 
     console = Console()

@@ -49,14 +49,20 @@ class RunFolder:
 
     def __init__(self, path: str | Path) -> None:
         self.path = Path(path)
+        self.trust = False  #: whether the init kick may need unpickling (``--trust``)
 
     # --- creating and opening -------------------------------------------------------------
     @classmethod
-    def create(cls, root: str | Path, name: str, profile: Profile, command: str) -> RunFolder:
-        """A new run folder; an existing run of that name is an error (use --resume)."""
+    def create(cls, root: str | Path, name: str, profile: Profile, command: str,
+               trust: bool = False) -> RunFolder:
+        """A new run folder; an existing run of that name is an error (use --resume).
+
+        ``trust`` lets ``profile.init`` be a kick file that needs unpickling (an SB3 zip).
+        """
         run = cls(Path(root) / name)
+        run.trust = trust
         if profile.init:
-            check_init(profile)
+            check_init(profile, trust)
         if (run.path / "profile.toml").exists():
             raise KicklabError(f"run {run.path} exists; resume it with --resume {run.path} "
                                "or pick another --name")
@@ -133,15 +139,27 @@ class RunFolder:
             return ckpt
         profile = self.profile()
         if profile.init:
-            init = profile.init
-            tensors, meta = check_init(profile)
-            load_policy_state(model, tensors, meta)
-            if norm.enabled and "obs_rms.mean" in tensors:
-                norm.rms.mean = tensors["obs_rms.mean"].double().numpy().copy()
-                norm.rms.var = tensors["obs_rms.var"].double().numpy().copy()
-                norm.rms.count = 1e4  # a trained kick's stats: one rollout must not swamp them
-            log.info("initialised from kick %s (%s)", init, meta.get("name"))
+            self._init_from(profile, model, norm, log)
         return Checkpoint()
+
+    def _init_from(self, profile: Profile, model, norm, log: logging.Logger) -> None:
+        """Start from a trained kick's weights, or clone a keyframe kick into the policy."""
+        path = _kick_ref(profile.init)
+        if path.suffix == ".toml":
+            from kicklab.imitation import clone_into
+            from kicklab.kicks import load_kick
+
+            report = clone_into(model, norm, load_kick(str(path), profile.robot),
+                                profile.env_kwargs())
+            log.info("initialised from kick %s by behaviour cloning: %s", profile.init, report)
+            return
+        tensors, meta = check_init(profile, self.trust)
+        load_policy_state(model, tensors, meta)
+        if norm.enabled and "obs_rms.mean" in tensors:
+            norm.rms.mean = tensors["obs_rms.mean"].double().numpy().copy()
+            norm.rms.var = tensors["obs_rms.var"].double().numpy().copy()
+            norm.rms.count = 1e4  # a trained kick's stats: one rollout must not swamp them
+        log.info("initialised from kick %s (%s)", profile.init, meta.get("name"))
 
     def save(self, model, norm, state: Checkpoint, stats) -> None:
         """Write the checkpoint, the kick file and the curve, each atomically."""
@@ -208,9 +226,21 @@ class RunFolder:
                               lambda tmp: training_curve(rows, tmp, title=self.path.name))
 
 
-def check_init(profile: Profile) -> tuple[dict, dict]:
-    """The tensors and metadata of the profile's init kick; another robot's kick is an error."""
-    tensors, meta = read_kick_file(_kick_ref(profile.init))
+def check_init(profile: Profile, trust: bool = False) -> tuple[dict, dict]:
+    """The tensors and metadata of the profile's init kick; another robot's kick is an error.
+
+    A keyframe kick (TOML) has no tensors: it is checked by loading it for the robot.
+    """
+    path = _kick_ref(profile.init)
+    if path.suffix == ".toml":
+        from kicklab.kicks import load_kick
+
+        try:
+            load_kick(str(path), profile.robot)
+        except KicklabError as e:
+            raise KicklabError(f"--init {profile.init}: {e}") from None
+        return {}, {"robot": profile.robot}
+    tensors, meta = read_kick_file(path, trust=trust)
     if meta.get("robot") != profile.robot:
         raise KicklabError(f"--init {profile.init}: a kick for robot {meta.get('robot')!r}, "
                            f"this run trains {profile.robot!r}")

@@ -43,6 +43,10 @@ from kicklab.runs import Checkpoint, RunFolder
 LEARNER_THREADS = 1
 OBS_CLIP = 10.0  #: normalised observations are clipped to +-10, as SB3's VecNormalize
 OBS_EPS = 1e-8
+#: floor of the normaliser's variance: observations that barely move while the stats are
+#: gathered (an arm joint, a sensor at rest: std 2e-4) would otherwise turn tiny later
+#: deviations into +-10 inputs; a cloned keyframe kick then acted at random on new seeds
+MIN_VAR = 1e-4
 LOSS_KEYS = ("policy_gradient_loss", "value_loss", "entropy_loss", "approx_kl", "clip_fraction",
              "std")
 
@@ -120,7 +124,8 @@ def ppo_kwargs(profile: Profile, seed: int) -> dict:
             "batch_size": profile.batch_size, "n_epochs": profile.n_epochs,
             "gamma": profile.gamma, "gae_lambda": profile.gae_lambda,
             "clip_range": profile.clip_range, "ent_coef": profile.ent_coef,
-            "vf_coef": profile.vf_coef, "max_grad_norm": profile.max_grad_norm, "seed": seed,
+            "vf_coef": profile.vf_coef, "max_grad_norm": profile.max_grad_norm,
+            "target_kl": profile.target_kl, "seed": seed,
             "device": "cpu",
             "policy_kwargs": {"net_arch": {"pi": net, "vf": net}, "activation_fn": torch.nn.Tanh,
                               "log_std_init": math.log(profile.init_std)}}
@@ -144,8 +149,12 @@ class Normaliser:
     def __call__(self, obs: np.ndarray) -> np.ndarray:
         if not self.enabled:
             return obs.astype(np.float32)
-        z = (obs - self.rms.mean) / np.sqrt(self.rms.var + OBS_EPS)
+        z = (obs - self.rms.mean) / np.sqrt(self.var() + OBS_EPS)
         return np.clip(z, -OBS_CLIP, OBS_CLIP).astype(np.float32)
+
+    def var(self) -> np.ndarray:
+        """The variance used: the running one, floored at ``MIN_VAR``."""
+        return np.maximum(self.rms.var, MIN_VAR)
 
     def update(self, episodes: list[Episode]) -> None:
         """Add the real observations of these episodes."""
@@ -154,7 +163,7 @@ class Normaliser:
 
     def stats(self) -> tuple[np.ndarray, np.ndarray] | None:
         """(mean, var), or None when normalisation is off."""
-        return (self.rms.mean.copy(), self.rms.var.copy()) if self.enabled else None
+        return (self.rms.mean.copy(), self.var()) if self.enabled else None
 
 
 def policy_fn(model: PPO, norm: Normaliser, stop: Callable[[], bool]):

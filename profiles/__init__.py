@@ -67,6 +67,11 @@ class Profile:
     """Value loss coefficient."""
     max_grad_norm: float = 0.5
     """Gradient norm clip."""
+    target_kl: float | None = None
+    """Stop an update's epochs early once the approximate KL divergence from the rollout's
+    policy exceeds 1.5 x this (SB3's ``target_kl``); None = all epochs.  With the small
+    initial std the kick needs, ten full epochs moved the policy by KL 100-400 per update
+    and undid a cloned kick within five updates."""
     net_arch: tuple[int, ...] = (64, 64)
     """Hidden layer sizes of the policy and, separately, of the value network (tanh); PPO2's
     default two layers of 64 used by the paper (V-A5)."""
@@ -258,7 +263,7 @@ _RULES: dict[str, tuple[Callable[[Any], bool], str]] = {
     "gae_lambda": ((lambda v: 0 <= v <= 1), "must be in [0, 1]"),
     "n_steps": _at_least(1), "nminibatches": _at_least(1), "n_epochs": _at_least(1),
     "clip_range": _POSITIVE, "ent_coef": _at_least(0), "vf_coef": _at_least(0),
-    "max_grad_norm": _POSITIVE,
+    "max_grad_norm": _POSITIVE, "target_kl": _OPTIONAL_POSITIVE,
     "net_arch": ((lambda v: min(v) >= 1), "must hold layer sizes >= 1"),
     "init_std": _POSITIVE,
     "envs": _at_least(1), "workers": _at_least(1), "steps": _at_least(1),

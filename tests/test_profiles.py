@@ -38,12 +38,19 @@ def test_all_profiles_are_bundled():
     assert set(MAIN) | {"quick"} <= set(bundled_profiles())
 
 
-@pytest.mark.parametrize("name", MAIN)
-def test_main_profiles_keep_the_paper_values(name):
-    """The main profiles use the paper's lr, gamma, nsteps, nminibatches and 64x64 net."""
-    p = load_profile(name)
+def test_defaults_are_the_paper_values():
+    """Profile's defaults are the paper's lr, gamma, nsteps, nminibatches and 64x64 net."""
+    p = Profile()
     assert (p.learning_rate, p.gamma, p.n_steps, p.nminibatches, p.net_arch) == \
         (3e-4, 0.99, 2048, 32, (64, 64))
+
+
+@pytest.mark.parametrize("name", MAIN)
+def test_main_profiles_keep_the_paper_network_and_discount(name):
+    """The main profiles keep the paper's gamma, nminibatches and 64x64 net (lr and nsteps
+    differ where the profile file says why)."""
+    p = load_profile(name)
+    assert (p.gamma, p.nminibatches, p.net_arch) == (0.99, 32, (64, 64))
 
 
 def test_multidir_profiles_start_from_a_straight_kick():

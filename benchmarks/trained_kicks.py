@@ -1,0 +1,67 @@
+"""Quality of a trained kick on 1,000 kicks with seeds never used in training.
+
+    python benchmarks/trained_kicks.py KICK [--episodes 1000] [--processes 2]
+
+Training seeds envs from ``seed * 1_000_003 + update`` upward; evaluation uses
+seeds from 900,000,000 (``--first-seed``), far from any of them.  Straight
+kicks: mean distance, share of kicks under 5 m, falls (targets: >= 8 m, <= 1%,
+<= 7%).  Multi-directional kicks: mean reward over desired directions -30..30
+deg and distances 3..10 m, falls (targets: >= 75, <= 10%).  The policy acts
+deterministically (its mean action).
+"""
+
+from __future__ import annotations
+
+import argparse
+import multiprocessing as mp
+
+import numpy as np
+
+from kicklab.env import make_env
+from kicklab.episodes import run_episode
+from kicklab.kickfile import read_kick_file
+from kicklab.kicks import load_kick
+
+FIRST_SEED = 900_000_000
+
+
+def _rows(args: tuple[str, str, str, list[int]]) -> list[tuple[float, float, bool]]:
+    ref, robot, task, seeds = args
+    kwargs = {"directions": (-30.0, 30.0), "distances": (3.0, 10.0)} if task == "multidir" else {}
+    env = make_env(robot, task, **kwargs)
+    kick = load_kick(ref, robot)
+    out = []
+    for s in seeds:
+        r = run_episode(env, kick, s)
+        out.append((r.distance, r.reward, r.fell))
+    env.close()
+    return out
+
+
+def main() -> None:
+    """Print the kick's statistics."""
+    ap = argparse.ArgumentParser(description=__doc__.split("\n")[0])
+    ap.add_argument("kick")
+    ap.add_argument("--episodes", type=int, default=1000)
+    ap.add_argument("--processes", type=int, default=2)
+    ap.add_argument("--first-seed", type=int, default=FIRST_SEED)
+    args = ap.parse_args()
+    _, meta = read_kick_file(args.kick) if args.kick.endswith(".kick") else (None, {})
+    robot, task = meta.get("robot", "naotoe"), meta.get("task") or "straight"
+    seeds = list(range(args.first_seed, args.first_seed + args.episodes))
+    jobs = [(args.kick, robot, task, seeds[i::args.processes]) for i in range(args.processes)]
+    with mp.get_context("forkserver").Pool(args.processes) as pool:
+        rows = [r for part in pool.map(_rows, jobs) for r in part]
+    d = np.array([r[0] for r in rows])
+    reward = np.array([r[1] for r in rows])
+    fell = np.array([r[2] for r in rows])
+    print(f"kick {args.kick} ({robot}, {task}), {len(rows)} kicks, seeds {seeds[0]}..{seeds[-1]}")
+    print(f"  distance: mean {d.mean():.2f} m, median {np.median(d):.2f}, "
+          f"p10 {np.percentile(d, 10):.2f}, max {d.max():.2f}")
+    print(f"  kicks under 5 m: {100 * np.mean(d < 5):.1f}%; falls: {100 * fell.mean():.1f}%")
+    print(f"  mean reward: {reward.mean():.2f}")
+    print(f"  without a fall: mean distance {d[~fell].mean() if (~fell).any() else 0:.2f} m")
+
+
+if __name__ == "__main__":
+    main()

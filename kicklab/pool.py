@@ -1,0 +1,525 @@
+"""Async env pool: worker processes that each own several envs.
+
+The learner takes whichever envs are ready, computes their actions in one batched policy
+call and sends each action back; a worker steps its envs in the order their actions
+arrive and reports each result as soon as it is done. Per-env trajectories live in the
+pool, so a rollout is made of real, complete episodes only: no dummy observations, no
+ignored actions, no stale observations. ``mode="sync"`` is the lockstep twin (every env
+acts each round, like SB3's ``SubprocVecEnv``); for a deterministic policy both modes
+give every env the same sequence of episodes.
+
+Protocol (tuples over one duplex pipe per worker)::
+
+    worker -> pool   ("ready", observation_space, action_space)   once, envs built
+                     ("reset", env_id, obs)                       an episode starts
+                     ("step", env_id, obs, reward, terminated, truncated, info)
+                     ("error", env_id, formatted_traceback)       then the worker exits
+    pool -> worker   ("act", env_ids, actions)                    one row per env id
+                     ("close",)
+
+Each env of the pool is in one of the ``EnvState`` states; a message that does not fit
+the state of its env is a protocol error and raises. Messages are plain pickles sent as
+bytes, and each side waits on a selector it keeps (``Connection.send``/``poll`` and
+``connection.wait`` build a pickler or a selector per call, which costs as much as a
+physics step of a small env).
+"""
+
+from __future__ import annotations
+
+import enum
+import multiprocessing as mp
+import pickle
+import selectors
+import signal
+import sys
+import traceback
+from collections import deque
+from collections.abc import Callable
+from dataclasses import dataclass, field
+from multiprocessing.connection import Connection
+from typing import Any
+
+import gymnasium as gym
+import numpy as np
+
+from kicklab.errors import KicklabError
+
+EnvFn = Callable[[int], gym.Env]
+PolicyFn = Callable[[np.ndarray], tuple[np.ndarray, dict[str, np.ndarray]]]
+MODES = ("async", "sync")
+#: a restarted worker's env i resets first with seed + i + RESTART_SEED_STRIDE * restarts
+RESTART_SEED_STRIDE = 1_000_003
+CLOSE_JOIN_S = 2.0
+_PIPE_ERRORS = (EOFError, OSError)
+
+
+class PoolWorkerError(RuntimeError):
+    """An env failed inside a worker; the message names the worker, the env and the
+    worker's traceback. The pool is closed when this is raised."""
+
+
+@dataclass
+class Episode:
+    """One complete episode of one env, as the policy saw and acted in it."""
+
+    env_id: int
+    #: (T, obs_dim) the observation at which each action was taken
+    obs: np.ndarray
+    #: (T, act_dim) the actions the policy returned (unclipped)
+    actions: np.ndarray
+    #: (T,) the rewards
+    rewards: np.ndarray
+    #: per-step arrays the policy returned with the actions (e.g. values, log_probs)
+    extras: dict[str, np.ndarray]
+    #: the observation returned by the last step
+    final_obs: np.ndarray
+    terminated: bool
+    truncated: bool
+    #: the info of the last step
+    info: dict
+
+    def __len__(self) -> int:
+        """The number of transitions T."""
+        return len(self.rewards)
+
+
+class EnvState(enum.Enum):
+    """Where one env of the pool stands."""
+
+    RESETTING = "resetting"  # the worker owes a reset observation
+    WAITING_ACTION = "waiting_action"  # the pool holds an observation and owes an action
+    STEPPING = "stepping"  # the worker owes the result of an action
+
+
+@dataclass
+class _Trajectory:
+    """The transitions of an episode in flight."""
+
+    obs: list[np.ndarray] = field(default_factory=list)
+    actions: list[np.ndarray] = field(default_factory=list)
+    rewards: list[float] = field(default_factory=list)
+    extras: list[dict[str, np.ndarray]] = field(default_factory=list)
+
+    def __len__(self) -> int:
+        return len(self.rewards)
+
+    def episode(self, env_id: int, final_obs: np.ndarray, terminated: bool,
+                truncated: bool, info: dict) -> Episode:
+        """The finished episode as arrays."""
+        extras = {k: np.stack([row[k] for row in self.extras]) for k in self.extras[0]}
+        return Episode(env_id, np.stack(self.obs), np.stack(self.actions),
+                       np.asarray(self.rewards, dtype=np.float64), extras, final_obs,
+                       terminated, truncated, info)
+
+
+@dataclass
+class _Slot:
+    """The pool's side of one env: its state, current observation and trajectory."""
+
+    env_id: int
+    worker: int
+    state: EnvState = EnvState.RESETTING
+    obs: np.ndarray | None = None
+    traj: _Trajectory = field(default_factory=_Trajectory)
+
+
+# --- inside a worker process ------------------------------------------------------------
+class _EnvFailure(Exception):
+    """An env (or env_fn) raised; carries the env id and the formatted traceback."""
+
+    def __init__(self, env_id: int, text: str) -> None:
+        super().__init__(env_id, text)
+        self.env_id, self.text = env_id, text
+
+
+class _WorkerLoop:
+    """A worker: builds its envs, resets them, steps them as actions arrive.
+
+    Actions waiting in the pipe go before resets, so a reset (the slow part of an
+    episode) never delays an env whose action has already arrived."""
+
+    def __init__(self, conn: Connection, env_fn: EnvFn, env_ids: list[int],
+                 seeds: list[int]) -> None:
+        self.conn, self.env_fn = conn, env_fn
+        self.envs: dict[int, gym.Env] = {}
+        self.resets: deque[tuple[int, int | None]] = deque(zip(env_ids, seeds))
+        self.handlers = {"act": self._act, "close": self._close}
+        self.running = True
+        self.selector = selectors.DefaultSelector()
+        self.selector.register(conn, selectors.EVENT_READ)
+
+    def run(self) -> None:
+        """Serve the pool until it says close (or goes away)."""
+        try:
+            self._build([env_id for env_id, _ in self.resets])
+            while self.running:
+                if self.resets and not self.selector.select(0):
+                    self._reset(*self.resets.popleft())
+                else:
+                    message = _recv(self.conn)
+                    self.handlers[message[0]](*message[1:])
+        except _EnvFailure as failure:
+            _send(self.conn, ("error", failure.env_id, failure.text))
+        finally:
+            self._close()
+
+    def _build(self, env_ids: list[int]) -> None:
+        for env_id in env_ids:
+            self.envs[env_id] = _guarded(env_id, self.env_fn, env_id)
+        _limit_torch_threads()
+        first = self.envs[env_ids[0]]
+        _send(self.conn, ("ready", first.observation_space, first.action_space))
+
+    def _reset(self, env_id: int, seed: int | None) -> None:
+        obs, _ = _guarded(env_id, self.envs[env_id].reset, seed=seed)
+        _send(self.conn, ("reset", env_id, obs))
+
+    def _act(self, env_ids: list[int], actions: np.ndarray) -> None:
+        for env_id, action in zip(env_ids, actions):
+            obs, reward, terminated, truncated, info = _guarded(
+                env_id, self.envs[env_id].step, action)
+            _send(self.conn, ("step", env_id, obs, float(reward), bool(terminated),
+                              bool(truncated), info))
+            if terminated or truncated:
+                self.resets.append((env_id, None))
+
+    def _close(self) -> None:
+        self.running = False
+        for env in self.envs.values():
+            env.close()
+        self.envs.clear()
+
+
+def _send(conn: Connection, message: tuple) -> None:
+    """One message as a plain pickle."""
+    conn.send_bytes(pickle.dumps(message, pickle.HIGHEST_PROTOCOL))
+
+
+def _recv(conn: Connection) -> tuple:
+    """The next message (both ends are this module, so unpickling is safe)."""
+    return pickle.loads(conn.recv_bytes())
+
+
+def _guarded(env_id: int, fn: Callable[..., Any], *args: Any, **kwargs: Any) -> Any:
+    """``fn(*args, **kwargs)``, any exception turned into an ``_EnvFailure`` of ``env_id``."""
+    try:
+        return fn(*args, **kwargs)
+    except Exception as exc:
+        raise _EnvFailure(env_id, traceback.format_exc()) from exc
+
+
+def _limit_torch_threads() -> None:
+    """One torch thread per worker, if torch is loaded (never imports it)."""
+    torch = sys.modules.get("torch")
+    if torch is not None:
+        torch.set_num_threads(1)
+
+
+def _worker_main(conn: Connection, env_fn: EnvFn, env_ids: list[int], seeds: list[int]) -> None:
+    """Entry point of a worker process; Ctrl-C is the parent's to handle."""
+    signal.signal(signal.SIGINT, signal.SIG_IGN)
+    try:
+        _WorkerLoop(conn, env_fn, env_ids, seeds).run()
+    except _PIPE_ERRORS:
+        pass  # the pool went away
+
+
+# --- in the learner -----------------------------------------------------------------------
+def split_envs(n_envs: int, workers: int) -> list[list[int]]:
+    """Env ids 0..n_envs-1 in contiguous blocks over ``workers``, sizes differing by <= 1."""
+    return [[int(i) for i in block] for block in np.array_split(np.arange(n_envs), workers)]
+
+
+def _check_args(n_envs: int, workers: int, mode: str, start_method: str) -> None:
+    if workers < 1 or n_envs < workers:
+        raise KicklabError(f"need 1 <= workers <= envs, got {workers} workers for "
+                           f"{n_envs} envs")
+    if mode not in MODES:
+        raise KicklabError(f"unknown pool mode {mode!r}; valid modes: {', '.join(MODES)}")
+    if start_method not in mp.get_all_start_methods():
+        raise KicklabError(f"unknown start method {start_method!r}; valid: "
+                           f"{', '.join(mp.get_all_start_methods())}")
+
+
+def _check_policy_output(actions: Any, extras: dict[str, Any], k: int,
+                         act_shape: tuple[int, ...]) -> tuple[np.ndarray, dict[str, np.ndarray]]:
+    """Copies of the policy's outputs as arrays, their leading dimensions checked."""
+    actions = np.array(actions)
+    if actions.shape != (k, *act_shape):
+        raise ValueError(f"policy returned actions of shape {actions.shape}, "
+                         f"expected {(k, *act_shape)}")
+    checked = {name: np.array(value) for name, value in extras.items()}
+    for name, value in checked.items():
+        if value.shape[:1] != (k,):
+            raise ValueError(f"policy extra {name!r} has shape {value.shape}, "
+                             f"expected leading dimension {k}")
+    return actions, checked
+
+
+class EnvPool:
+    """``n_envs`` envs built by ``env_fn(env_id)`` in ``workers`` processes.
+
+    Env i resets first with seed ``seed + i`` and unseeded afterwards, so its episodes
+    depend only on (seed, i) and the policy. A worker that dies is restarted with fresh
+    envs (their episodes in flight are dropped and counted); an env that raises
+    re-raises here as ``PoolWorkerError``. Use as a context manager or call ``close``.
+    """
+
+    def __init__(self, env_fn: EnvFn, n_envs: int, workers: int, seed: int = 0,
+                 mode: str = "async", start_method: str = "forkserver") -> None:
+        _check_args(n_envs, workers, mode, start_method)
+        self.env_fn, self.n_envs, self.workers = env_fn, n_envs, workers
+        self.seed, self.mode = seed, mode
+        self.groups = split_envs(n_envs, workers)
+        self.observation_space: gym.Space | None = None
+        self.action_space: gym.Space | None = None
+        self.steps = self.episodes = self.dropped_episodes = self.dropped_steps = 0
+        self.restarts = 0
+        self._ctx = mp.get_context(start_method)
+        self._selector = selectors.DefaultSelector()
+        self._slots = [_Slot(i, w) for w, group in enumerate(self.groups) for i in group]
+        self._procs: list[Any] = [None] * workers
+        self._conns: list[Connection | None] = [None] * workers
+        self._ready = [False] * workers
+        self._restart_counts = [0] * workers
+        self._waiting: dict[int, None] = {}  # env ids in WAITING_ACTION, in arrival order
+        self._done: deque[Episode] = deque()
+        self._handlers = {"ready": self._on_ready, "reset": self._on_reset,
+                          "step": self._on_step, "error": self._on_error}
+        self._closed = False
+        try:
+            for w in range(workers):
+                self._start(w)
+            while not all(self._ready):
+                self._pump(None)
+        except BaseException:
+            self.close()
+            raise
+
+    # --- public API -------------------------------------------------------------------
+    def collect(self, policy: PolicyFn, min_steps: int,
+                timeout: float | None = None) -> list[Episode]:
+        """Complete episodes, in order of completion, until they hold >= ``min_steps``
+        transitions; the last one returned is the one that reached ``min_steps``.
+
+        Episodes in flight (and any completed beyond the last returned) are kept for the
+        next call. ``policy`` maps an observation batch (k, obs_dim) to actions (k,
+        act_dim) and a dict of per-row extras; the envs get the actions clipped to the
+        action space, the episodes keep them as returned. ``TimeoutError`` if no worker
+        answers within ``timeout`` seconds (the pool stays usable); Ctrl-C closes it."""
+        if self._closed:
+            raise RuntimeError("the pool is closed")
+        episodes: list[Episode] = []
+        total = 0
+        try:
+            while total < min_steps:
+                if self._done:
+                    episodes.append(self._done.popleft())
+                    total += len(episodes[-1])
+                    self.episodes += 1
+                    continue
+                if self._should_act():
+                    self._act(policy)
+                self._pump(timeout)
+        except KeyboardInterrupt:
+            self.close()
+            raise
+        return episodes
+
+    def worker_pids(self) -> list[int]:
+        """The process id of each worker (changes when a worker is restarted)."""
+        return [proc.pid for proc in self._procs]
+
+    def states(self) -> list[EnvState]:
+        """The state of each env, by env id."""
+        return [slot.state for slot in self._slots]
+
+    def stats(self) -> dict[str, int | str]:
+        """Counters: ``steps`` (real transitions received, dropped ones included),
+        ``episodes`` (complete episodes returned by ``collect``), ``dropped_episodes`` /
+        ``dropped_steps`` (lost with a dead worker), ``restarts``, and ``pending_steps``
+        (transitions received but not yet returned: episodes in flight or held back)."""
+        return {"mode": self.mode, "n_envs": self.n_envs, "workers": self.workers,
+                "steps": self.steps, "episodes": self.episodes,
+                "dropped_episodes": self.dropped_episodes,
+                "dropped_steps": self.dropped_steps, "restarts": self.restarts,
+                "pending_steps": sum(len(slot.traj) for slot in self._slots)
+                + sum(len(ep) for ep in self._done)}
+
+    def close(self) -> None:
+        """Stop the workers and their envs; safe to call twice."""
+        if self._closed:
+            return
+        self._closed = True
+        for conn in self._conns:
+            _send_quietly(conn, ("close",))
+        for w in range(self.workers):
+            self._stop_process(w, CLOSE_JOIN_S)
+        self._selector.close()
+
+    def __enter__(self) -> EnvPool:
+        return self
+
+    def __exit__(self, *exc_info: object) -> None:
+        self.close()
+
+    # --- acting -------------------------------------------------------------------------
+    def _should_act(self) -> bool:
+        """Async: any env waits for an action. Sync: every env does."""
+        if self.mode == "sync":
+            return len(self._waiting) == self.n_envs
+        return bool(self._waiting)
+
+    def _act(self, policy: PolicyFn) -> None:
+        """One batched policy call for the waiting envs; one message per worker."""
+        slots = [self._slots[env_id] for env_id in self._waiting]
+        obs = np.stack([slot.obs for slot in slots]).astype(np.float32, copy=False)
+        actions, extras = _check_policy_output(*policy(obs), len(slots),
+                                               self.action_space.shape)
+        sent = self._clip(actions)
+        self._waiting.clear()  # only now: a policy that raises leaves the pool as it was
+        rows: dict[int, list[int]] = {}
+        for j, slot in enumerate(slots):
+            slot.traj.obs.append(slot.obs)
+            slot.traj.actions.append(actions[j])
+            slot.traj.extras.append({name: value[j] for name, value in extras.items()})
+            slot.state = EnvState.STEPPING
+            rows.setdefault(slot.worker, []).append(j)
+        for w, js in rows.items():
+            self._send(w, ("act", [slots[j].env_id for j in js], sent[js]))
+
+    def _clip(self, actions: np.ndarray) -> np.ndarray:
+        space = self.action_space
+        if isinstance(space, gym.spaces.Box):
+            return np.clip(actions, space.low, space.high).astype(space.dtype, copy=False)
+        return actions
+
+    def _send(self, w: int, message: tuple) -> None:
+        try:
+            _send(self._conns[w], message)
+        except _PIPE_ERRORS:
+            self._on_dead(w)
+
+    # --- receiving ----------------------------------------------------------------------
+    def _pump(self, timeout: float | None) -> None:
+        """Wait for any worker, then handle every message that is already there."""
+        owing = self._owing_workers()
+        if not owing:
+            raise RuntimeError("pool protocol error: no worker owes a message")
+        events = self._selector.select(timeout)
+        if not events:
+            silent = ", ".join(f"worker {w} (envs {self.groups[w]})" for w in owing)
+            raise TimeoutError(f"no worker answered within {timeout} s; silent: {silent}")
+        while events:
+            for key, _ in events:
+                self._receive(key.data, key.fileobj)
+            events = self._selector.select(0)
+
+    def _owing_workers(self) -> list[int]:
+        owe = {slot.worker for slot in self._slots if slot.state is not EnvState.WAITING_ACTION}
+        return [w for w in range(self.workers) if w in owe or not self._ready[w]]
+
+    def _receive(self, w: int, conn: Connection) -> None:
+        """Handle one message of ``conn`` (if it is still worker w's pipe)."""
+        if conn is not self._conns[w]:
+            return
+        try:
+            message = _recv(conn)
+        except _PIPE_ERRORS:
+            self._on_dead(w)
+            return
+        self._handlers[message[0]](w, *message[1:])
+
+    def _expect(self, env_id: int, state: EnvState) -> _Slot:
+        slot = self._slots[env_id]
+        if slot.state is not state:
+            raise RuntimeError(f"pool protocol error: env {env_id} is {slot.state.value}, "
+                               f"expected {state.value}")
+        return slot
+
+    def _on_ready(self, w: int, observation_space: gym.Space, action_space: gym.Space) -> None:
+        self._ready[w] = True
+        if self.observation_space is None and w == 0:
+            self.observation_space, self.action_space = observation_space, action_space
+
+    def _on_reset(self, w: int, env_id: int, obs: np.ndarray) -> None:
+        slot = self._expect(env_id, EnvState.RESETTING)
+        slot.obs, slot.state = obs, EnvState.WAITING_ACTION
+        self._waiting[env_id] = None
+
+    def _on_step(self, w: int, env_id: int, obs: np.ndarray, reward: float,
+                 terminated: bool, truncated: bool, info: dict) -> None:
+        slot = self._expect(env_id, EnvState.STEPPING)
+        slot.traj.rewards.append(reward)
+        self.steps += 1
+        if terminated or truncated:
+            self._done.append(slot.traj.episode(env_id, obs, terminated, truncated, info))
+            slot.obs, slot.traj, slot.state = None, _Trajectory(), EnvState.RESETTING
+        else:
+            slot.obs, slot.state = obs, EnvState.WAITING_ACTION
+            self._waiting[env_id] = None
+
+    def _on_error(self, w: int, env_id: int, text: str) -> None:
+        self.close()
+        raise PoolWorkerError(f"pool worker {w} failed in env {env_id}:\n{text}")
+
+    # --- worker processes -----------------------------------------------------------------
+    def _start(self, w: int) -> None:
+        """Start worker w with fresh envs (seeds moved on by its number of restarts)."""
+        group = self.groups[w]
+        shift = RESTART_SEED_STRIDE * self._restart_counts[w]
+        seeds = [self.seed + i + shift for i in group]
+        conn, child = self._ctx.Pipe(duplex=True)
+        proc = self._ctx.Process(target=_worker_main, args=(child, self.env_fn, group, seeds),
+                                 name=f"kicklab-pool-{w}", daemon=True)
+        proc.start()
+        child.close()
+        self._selector.register(conn, selectors.EVENT_READ, w)
+        self._procs[w], self._conns[w], self._ready[w] = proc, conn, False
+
+    def _on_dead(self, w: int) -> None:
+        """Worker w's pipe broke: restart it, unless it never got its envs built."""
+        if self._closed:
+            return
+        if not self._ready[w]:
+            self._stop_process(w, CLOSE_JOIN_S)
+            code = self._procs[w].exitcode
+            self.close()
+            raise PoolWorkerError(f"pool worker {w} (envs {self.groups[w]}) died before its "
+                                  f"envs were built (exit code {code})")
+        self._stop_process(w, CLOSE_JOIN_S)
+        self.restarts += 1
+        self._restart_counts[w] += 1
+        for env_id in self.groups[w]:
+            self._drop(self._slots[env_id])
+        self._start(w)
+
+    def _drop(self, slot: _Slot) -> None:
+        """Forget the env's episode in flight (counted if it had started)."""
+        if slot.state is not EnvState.RESETTING:
+            self.dropped_episodes += 1
+            self.dropped_steps += len(slot.traj)
+        self._waiting.pop(slot.env_id, None)
+        slot.obs, slot.traj, slot.state = None, _Trajectory(), EnvState.RESETTING
+
+    def _stop_process(self, w: int, join_s: float) -> None:
+        """Join worker w (killing it after ``join_s``) and close its pipe."""
+        proc, conn = self._procs[w], self._conns[w]
+        if proc is not None:
+            proc.join(join_s)
+            if proc.is_alive():
+                proc.kill()
+                proc.join()
+        if conn is not None and not conn.closed:
+            self._selector.unregister(conn)
+            conn.close()
+
+
+def _send_quietly(conn: Connection | None, message: tuple) -> None:
+    """Send if the pipe is still there; a dead worker needs no message."""
+    if conn is None or conn.closed:
+        return
+    try:
+        _send(conn, message)
+    except _PIPE_ERRORS:
+        pass

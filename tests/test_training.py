@@ -1,0 +1,80 @@
+"""Training internals: the normaliser, per-episode rollout buffers, cloning a keyframe kick."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+import torch
+
+from kicklab.env import make_env
+from kicklab.imitation import clone_into
+from kicklab.kicks import load_kick
+from kicklab.pool import Episode
+from kicklab.profiles import load_profile
+from kicklab.training import MIN_VAR, Normaliser, build_model, episodes_to_buffer
+
+
+@pytest.fixture(scope="module")
+def env():
+    """A NAOToe straight-kick env."""
+    e = make_env("naotoe", "straight")
+    yield e
+    e.close()
+
+
+def _episode(env_id: int, length: int, reward: float, obs_dim: int, act_dim: int) -> Episode:
+    rng = np.random.default_rng(length)
+    obs = rng.normal(size=(length, obs_dim)).astype(np.float32)
+    rewards = np.zeros(length, np.float32)
+    rewards[-1] = reward
+    return Episode(env_id, obs, rng.normal(size=(length, act_dim)).astype(np.float32), rewards,
+                   {"nobs": obs, "log_prob": np.zeros(length, np.float32)}, obs[-1], True,
+                   False, {})
+
+
+def test_normaliser_floors_the_variance():
+    """A dimension that never moved is scaled by at most 1/sqrt(MIN_VAR), not by 1/1e-4."""
+    norm = Normaliser(2, True)
+    norm.rms.update(np.array([[1.0, 0.0], [1.0, 2.0], [1.0, 4.0]]))
+    z = norm(np.array([[1.001, 2.0]]))
+    assert z[0, 0] == pytest.approx((1.001 - norm.rms.mean[0]) / np.sqrt(MIN_VAR), rel=1e-3)
+    assert abs(z[0, 0]) < 0.2
+    assert np.all(norm.stats()[1] >= MIN_VAR)
+
+
+def test_advantages_do_not_cross_episodes(env):
+    """GAE runs per episode: an episode's returns ignore the rewards of the next one."""
+    p = load_profile("quick").with_overrides(gamma=1.0, gae_lambda=1.0)
+    model = build_model(p, env.observation_space, env.action_space, 0)
+    n, a = env.observation_space.shape[0], env.action_space.shape[0]
+    episodes = [_episode(0, 3, 1.0, n, a), _episode(1, 4, 10.0, n, a)]
+    buf = episodes_to_buffer(model, episodes)
+    assert buf.buffer_size == 7
+    np.testing.assert_allclose(buf.returns[:3, 0], 1.0, rtol=1e-5)
+    np.testing.assert_allclose(buf.returns[3:, 0], 10.0, rtol=1e-5)
+    assert list(buf.episode_starts[:, 0]) == [1, 0, 0, 1, 0, 0, 0]
+
+
+def test_cloned_keyframe_acts_like_the_kick_on_new_seeds(env):
+    """After behaviour cloning, the policy's mean action follows the keyframe kick on
+    seeds it was not cloned on."""
+    torch.manual_seed(0)
+    p = load_profile("straight")
+    model = build_model(p, env.observation_space, env.action_space, 0)
+    norm = Normaliser(env.observation_space.shape[0], True)
+    kick = load_kick("keyframe", "naotoe")
+    report = clone_into(model, norm, kick, p.env_kwargs(), episodes=24, epochs=60)
+    assert report.action_mse < 5e-3
+    errors = []
+    for seed in (777, 778):
+        obs, _ = env.reset(seed=seed)
+        kick.reset(env.actions)
+        done, cycle = False, 0
+        while not done:
+            with torch.no_grad():
+                a = model.policy(torch.as_tensor(norm(obs[None])), deterministic=True)[0]
+            target = kick.act(obs, cycle)
+            errors.append(float(np.median(np.abs(a.numpy()[0] - target))))
+            obs, _, done, _, _ = env.step(target)
+            cycle += 1
+    assert np.median(errors) < 0.05
