@@ -130,4 +130,5 @@ def command(profile, multi_dir, robot, envs, workers, steps, hours, seed, name, 
 
         result = train_run(run, on_update)
     what = "stopped" if result.interrupted else "finished"
+    console.line()
     console.print(f"{what}: checkpoint and kick saved; kick file [bold]{run.kick_path}[/]")

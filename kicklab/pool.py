@@ -26,8 +26,10 @@ physics step of a small env).
 
 from __future__ import annotations
 
+import contextlib
 import enum
 import multiprocessing as mp
+import os
 import pickle
 import selectors
 import signal
@@ -218,10 +220,20 @@ def _limit_torch_threads() -> None:
 def _worker_main(conn: Connection, env_fn: EnvFn, env_ids: list[int], seeds: list[int]) -> None:
     """Entry point of a worker process; Ctrl-C is the parent's to handle."""
     signal.signal(signal.SIGINT, signal.SIG_IGN)
+    _silence_stdout()
     try:
         _WorkerLoop(conn, env_fn, env_ids, seeds).run()
     except _PIPE_ERRORS:
         pass  # the pool went away
+
+
+def _silence_stdout() -> None:
+    """Send the worker's C-level stdout (PyBullet's start-up banner per env) to /dev/null, so
+    it does not tear the parent's live view; stderr (warnings, errors) stays."""
+    with contextlib.suppress(OSError):
+        devnull = os.open(os.devnull, os.O_WRONLY)
+        os.dup2(devnull, 1)
+        os.close(devnull)
 
 
 # --- in the learner -----------------------------------------------------------------------
