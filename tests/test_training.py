@@ -78,3 +78,14 @@ def test_cloned_keyframe_acts_like_the_kick_on_new_seeds(env):
             obs, _, done, _, _ = env.step(target)
             cycle += 1
     assert np.median(errors) < 0.05
+
+
+def test_atomic_write_has_the_usual_file_mode(tmp_path):
+    """An atomically written file gets the mode a plain open() would give (umask applied)."""
+    import os
+
+    from kicklab import atomic
+
+    atomic.write_text(tmp_path / "a.txt", "x")
+    (tmp_path / "b.txt").write_text("x")
+    assert os.stat(tmp_path / "a.txt").st_mode == os.stat(tmp_path / "b.txt").st_mode
