@@ -9,21 +9,28 @@ SIGTERM stops after the current phase with a checkpoint and the kick saved.
 
 Only real, complete transitions enter a rollout; the observation normaliser
 sees only real observations; ``num_timesteps`` counts real transitions.
-Episodes still in flight when a rollout is complete continue into the next
-rollout with the log-probabilities of the policy that acted (PPO's clipped
-ratio covers that one update of lag); their values are recomputed with the
+The pool acts with ``Actor``, a copy of the policy refreshed after every
+update.  With ``collect_during_update`` (the default) the next rollout is
+collected while PPO updates on the last one, so the workers do not idle
+through the update; that rollout's early transitions come from the policy one
+update behind, and keep its log-probabilities, so PPO's ratio is the right
+importance weight.  Episodes still in flight when a rollout is complete
+continue into the next one the same way.  Values are recomputed with the
 current value net before the advantages.
 """
 
 from __future__ import annotations
 
 import contextlib
+import copy
 import functools
 import logging
 import math
 import signal
+import threading
 import time
 from collections.abc import Callable, Iterator
+from concurrent.futures import ThreadPoolExecutor
 from dataclasses import asdict, dataclass, field
 
 import numpy as np
@@ -166,18 +173,32 @@ class Normaliser:
         return (self.rms.mean.copy(), self.var()) if self.enabled else None
 
 
-def policy_fn(model: PPO, norm: Normaliser, stop: Callable[[], bool]):
-    """The pool's policy: sample actions for a batch of ready envs, keep what PPO needs."""
+class Actor:
+    """The behaviour policy the pool acts with: a copy of the learner's policy and normaliser,
+    replaced under a lock after each update, so that collection can run while PPO updates."""
 
-    def act(obs: np.ndarray) -> tuple[np.ndarray, dict[str, np.ndarray]]:
-        if stop():
+    def __init__(self, model: PPO, norm: Normaliser, stop: Callable[[], bool]) -> None:
+        self.policy = copy.deepcopy(model.policy)
+        self.policy.set_training_mode(False)
+        self.norm = copy.deepcopy(norm)
+        self.stop = stop
+        self.lock = threading.Lock()
+
+    def __call__(self, obs: np.ndarray) -> tuple[np.ndarray, dict[str, np.ndarray]]:
+        """Sample actions for a batch of ready envs; keep what PPO needs for them."""
+        if self.stop():
             raise Interrupted
-        nobs = norm(obs)
-        with torch.no_grad():
-            actions, _, log_prob = model.policy(torch.as_tensor(nobs))
+        with self.lock, torch.no_grad():
+            nobs = self.norm(obs)
+            actions, _, log_prob = self.policy(torch.as_tensor(nobs))
         return actions.numpy(), {"nobs": nobs, "log_prob": log_prob.numpy()}
 
-    return act
+    def sync(self, model: PPO, norm: Normaliser) -> None:
+        """Act with the learner's current weights and normaliser from now on."""
+        with self.lock:
+            self.policy.load_state_dict(model.policy.state_dict())
+            self.norm.rms.mean = norm.rms.mean.copy()
+            self.norm.rms.var = norm.rms.var.copy()
 
 
 def episodes_to_buffer(model: PPO, episodes: list[Episode]) -> RolloutBuffer:
@@ -294,27 +315,38 @@ def train_run(run: RunFolder, on_update: Callable[[UpdateStats, float], None] | 
 def _loop(run, profile, pool, model, norm, state: Checkpoint, stop, on_update, log) -> TrainResult:
     budget = Budget(profile, state.steps, state.wall_s)
     t0, last_ckpt, stats = time.monotonic() - state.wall_s, time.monotonic(), None
-    act = policy_fn(model, norm, stop)
-    while not budget.done(state.steps, time.monotonic() - t0) and not stop():
-        try:
-            episodes = pool.collect(act, profile.rollout_steps)  # collect
-        except Interrupted:
-            break
-        norm.update(episodes)
-        buffer = episodes_to_buffer(model, episodes)  # advantages
-        state.steps += buffer.buffer_size
-        state.episodes += len(episodes)
-        losses = update(model, buffer, state.steps, profile.steps or state.steps)  # update
-        state.update += 1
-        state.wall_s = time.monotonic() - t0
-        stats = _stats(state, episodes, pool, losses, buffer.buffer_size)
-        run.append_metrics(stats)  # log
-        log.info("update %d: %s", stats.update, stats.row())
-        if on_update:
-            on_update(stats, budget.eta_s(state.steps, state.wall_s))
-        if time.monotonic() - last_ckpt >= profile.checkpoint_minutes * 60.0:
-            run.save(model, norm, state, stats)
-            last_ckpt = time.monotonic()
+    finishing = threading.Event()
+    actor = Actor(model, norm, lambda: stop() or finishing.is_set())
+    with ThreadPoolExecutor(1, thread_name_prefix="collect") as collector:
+        pending = collector.submit(pool.collect, actor, profile.rollout_steps)
+        while not budget.done(state.steps, time.monotonic() - t0) and not stop():
+            try:
+                episodes = pending.result()  # collect
+            except Interrupted:
+                break
+            norm.update(episodes)
+            buffer = episodes_to_buffer(model, episodes)  # advantages
+            state.steps += buffer.buffer_size
+            state.episodes += len(episodes)
+            if profile.collect_during_update:  # next rollout, by the policy before this update
+                pending = collector.submit(pool.collect, actor, profile.rollout_steps)
+            losses = update(model, buffer, state.steps, profile.steps or state.steps)  # update
+            actor.sync(model, norm)
+            if not profile.collect_during_update:
+                pending = collector.submit(pool.collect, actor, profile.rollout_steps)
+            state.update += 1
+            state.wall_s = time.monotonic() - t0
+            stats = _stats(state, episodes, pool, losses, buffer.buffer_size)
+            run.append_metrics(stats)  # log
+            log.info("update %d: %s", stats.update, stats.row())
+            if on_update:
+                on_update(stats, budget.eta_s(state.steps, state.wall_s))
+            if time.monotonic() - last_ckpt >= profile.checkpoint_minutes * 60.0:
+                run.save(model, norm, state, stats)
+                last_ckpt = time.monotonic()
+        finishing.set()  # a rollout still being collected is dropped
+        with contextlib.suppress(Interrupted):
+            pending.result()
     state.wall_s = time.monotonic() - t0
     run.save(model, norm, state, stats)
     interrupted = stop()

@@ -78,6 +78,9 @@ class Profile:
     init_std: float = 0.05
     """Initial standard deviation of the policy's Gaussian.  SB3's default 1 makes every
     episode fall, so nothing is learned; 0.02-0.05 around the start pose lets learning begin."""
+    collect_during_update: bool = True
+    """Collect the next rollout while PPO updates on the last one (its first transitions then
+    come from the policy one update behind, with their log-probabilities); False waits."""
     normalize_obs: bool = True
     """Normalise observations with running mean and variance (like SB3's VecNormalize)."""
 

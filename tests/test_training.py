@@ -89,3 +89,19 @@ def test_atomic_write_has_the_usual_file_mode(tmp_path):
     atomic.write_text(tmp_path / "a.txt", "x")
     (tmp_path / "b.txt").write_text("x")
     assert os.stat(tmp_path / "a.txt").st_mode == os.stat(tmp_path / "b.txt").st_mode
+
+
+@pytest.mark.parametrize("overlap", [True, False])
+def test_train_run_counts_real_transitions(tmp_path, overlap):
+    """With and without collecting during the update, steps are the rollouts' real transitions
+    and every rollout holds at least n_steps * envs of them."""
+    from kicklab.runs import RunFolder
+    from kicklab.training import train_run
+
+    p = load_profile("quick").with_overrides(steps=300, collect_during_update=overlap)
+    run = RunFolder.create(tmp_path, "r", p, "test")
+    result = train_run(run)
+    rows = run.metrics()
+    assert not result.interrupted and rows[-1]["steps"] >= 300
+    assert rows[-1]["steps"] == sum(r["rollout_steps"] for r in rows)
+    assert all(r["rollout_steps"] >= p.rollout_steps for r in rows)
