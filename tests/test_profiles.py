@@ -53,11 +53,17 @@ def test_main_profiles_keep_the_paper_network_and_discount(name):
     assert (p.gamma, p.nminibatches, p.net_arch) == (0.99, 32, (64, 64))
 
 
-def test_multidir_profiles_start_from_a_straight_kick():
-    """Multi-directional profiles start from the robot's straight kick, as the paper did."""
-    assert load_profile("multidir").init == "ppo"
-    assert load_profile("nao-multidir").init == "ppo-nao"
-    assert load_profile("multidir").directions == (-45.0, 45.0)
+def test_multidir_profiles_start_from_a_straight_kick_that_exists():
+    """Multi-directional profiles start from a bundled straight kick of their robot, as the
+    paper did, or from scratch when the robot has none."""
+    from kicklab.kicks import bundled_kicks, load_kick
+
+    for name in ("multidir", "nao-multidir"):
+        p = load_profile(name)
+        assert p.directions == (-45.0, 45.0) and p.distances == (3.0, 10.0)
+        if p.init:
+            assert p.init in bundled_kicks()
+            assert load_kick(p.init, p.robot).robot == p.robot
 
 
 @pytest.mark.parametrize("name", bundled_profiles())

@@ -186,3 +186,15 @@ def test_disk_full_during_checkpoint_keeps_the_old_one(quick_run, tmp_path, monk
     assert ckpt.read_bytes() == before
     assert list(ckpt.parent.iterdir()) == [ckpt]
     assert RunFolder(run_path).latest_checkpoint().update >= 1
+
+
+def test_multi_dir_works_as_written(runner):
+    """`kicklab train --multi-dir` trains the multidir profile (from its start kick) and
+    writes a multi-directional kick file."""
+    from kicklab.kickfile import read_kick_file
+
+    result = runner.invoke(cli, ["train", "--multi-dir", "--envs", "2", "--steps", "100",
+                                 "--name", "md"])
+    assert result.exit_code == 0, result.output
+    _, meta = read_kick_file("runs/md/kick.kick")
+    assert meta["task"] == "multidir" and meta["robot"] == "naotoe"
