@@ -110,6 +110,8 @@ def main() -> None:
     ap.add_argument("--workers", type=int, default=2)
     ap.add_argument("--profile", default="straight")
     ap.add_argument("--n-steps", type=int, default=None, help="override the profile's n_steps")
+    ap.add_argument("--pools", nargs="+", default=["async", "sync", "subproc"],
+                    choices=["async", "sync", "subproc"])
     args = ap.parse_args()
     # no --init: cloning a start kick would take part of each row's wall time
     base = load_profile(args.profile).with_overrides(workers=args.workers, n_steps=args.n_steps,
@@ -121,9 +123,10 @@ def main() -> None:
     print("|---|---|---|---|---|---|---|")
     for n in args.envs:
         p = base.with_overrides(envs=n)
-        for label, fn in (("kicklab async", lambda p=p: run_pool(p, "async", args.minutes)),
-                          ("kicklab sync", lambda p=p: run_pool(p, "sync", args.minutes)),
-                          ("SB3 SubprocVecEnv", lambda p=p: run_subproc(p, args.minutes))):
+        variants = {"async": ("kicklab async", lambda p=p: run_pool(p, "async", args.minutes)),
+                    "sync": ("kicklab sync", lambda p=p: run_pool(p, "sync", args.minutes)),
+                    "subproc": ("SB3 SubprocVecEnv", lambda p=p: run_subproc(p, args.minutes))}
+        for label, fn in (variants[k] for k in args.pools):
             episodes, updates, reward = fn()
             rate = episodes / (args.minutes * 60.0)
             print(f"| {n} | {label} | {episodes} | {rate:.1f} | {rate / ideal:.2f} | {updates} | "

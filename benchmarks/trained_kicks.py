@@ -1,13 +1,14 @@
 """Quality of a trained kick on 1,000 kicks with seeds never used in training.
 
-    python benchmarks/trained_kicks.py KICK [--episodes 1000] [--processes 2]
+    python benchmarks/trained_kicks.py KICK [--episodes 1000] [--processes 2] [--noise 0.02]
 
 Training seeds envs from ``seed * 1_000_003 + update`` upward; evaluation uses
 seeds from 900,000,000 (``--first-seed``), far from any of them.  Straight
 kicks: mean distance, share of kicks under 5 m, falls (targets: >= 8 m, <= 1%,
 <= 7%).  Multi-directional kicks: mean reward over desired directions -30..30
 deg and distances 3..10 m, falls (targets: >= 75, <= 10%).  The policy acts
-deterministically (its mean action).
+deterministically (its mean action), or with ``--noise`` Gaussian noise of that std
+added to every action, as during training.
 """
 
 from __future__ import annotations
@@ -25,11 +26,29 @@ from kicklab.kicks import load_kick
 FIRST_SEED = 900_000_000
 
 
-def _rows(args: tuple[str, str, str, list[int]]) -> list[tuple[float, float, bool]]:
-    ref, robot, task, seeds = args
+class _Noisy:
+    """A kick whose every action gets Gaussian noise (the training-time behaviour)."""
+
+    def __init__(self, kick, std: float, seed: int) -> None:
+        self.kick, self.std = kick, std
+        self.name, self.robot = kick.name, kick.robot
+        self.rng = np.random.default_rng(seed)
+
+    def reset(self, actions) -> None:
+        self.kick.reset(actions)
+
+    def act(self, obs, cycle):
+        a = self.kick.act(obs, cycle)
+        return np.clip(a + self.rng.normal(0.0, self.std, a.shape), -1.0, 1.0)
+
+
+def _rows(args: tuple[str, str, str, list[int], float]) -> list[tuple[float, float, bool]]:
+    ref, robot, task, seeds, noise = args
     kwargs = {"directions": (-30.0, 30.0), "distances": (3.0, 10.0)} if task == "multidir" else {}
     env = make_env(robot, task, **kwargs)
     kick = load_kick(ref, robot)
+    if noise > 0:
+        kick = _Noisy(kick, noise, seeds[0])
     out = []
     for s in seeds:
         r = run_episode(env, kick, s)
@@ -45,17 +64,20 @@ def main() -> None:
     ap.add_argument("--episodes", type=int, default=1000)
     ap.add_argument("--processes", type=int, default=2)
     ap.add_argument("--first-seed", type=int, default=FIRST_SEED)
+    ap.add_argument("--noise", type=float, default=0.0, help="action noise std (0 = mean)")
     args = ap.parse_args()
     _, meta = read_kick_file(args.kick) if args.kick.endswith(".kick") else (None, {})
     robot, task = meta.get("robot", "naotoe"), meta.get("task") or "straight"
     seeds = list(range(args.first_seed, args.first_seed + args.episodes))
-    jobs = [(args.kick, robot, task, seeds[i::args.processes]) for i in range(args.processes)]
+    jobs = [(args.kick, robot, task, seeds[i::args.processes], args.noise)
+            for i in range(args.processes)]
     with mp.get_context("forkserver").Pool(args.processes) as pool:
         rows = [r for part in pool.map(_rows, jobs) for r in part]
     d = np.array([r[0] for r in rows])
     reward = np.array([r[1] for r in rows])
     fell = np.array([r[2] for r in rows])
-    print(f"kick {args.kick} ({robot}, {task}), {len(rows)} kicks, seeds {seeds[0]}..{seeds[-1]}")
+    print(f"kick {args.kick} ({robot}, {task}), {len(rows)} kicks, seeds {seeds[0]}..{seeds[-1]}, "
+          f"action noise {args.noise:g}")
     print(f"  distance: mean {d.mean():.2f} m, median {np.median(d):.2f}, "
           f"p10 {np.percentile(d, 10):.2f}, max {d.max():.2f}")
     print(f"  kicks under 5 m: {100 * np.mean(d < 5):.1f}%; falls: {100 * fell.mean():.1f}%")
