@@ -43,13 +43,12 @@ from stable_baselines3.common.running_mean_std import RunningMeanStd
 from stable_baselines3.common.vec_env import VecEnv
 
 from kicklab.env import make_env
+from kicklab.kickfile import OBS_CLIP, OBS_EPS  # one normalisation for training and kick files
 from kicklab.pool import EnvPool, Episode
 from kicklab.profiles import Profile
 from kicklab.runs import Checkpoint, RunFolder
 
 LEARNER_THREADS = 1
-OBS_CLIP = 10.0  #: normalised observations are clipped to +-10, as SB3's VecNormalize
-OBS_EPS = 1e-8
 #: floor of the normaliser's variance: observations that barely move while the stats are
 #: gathered (an arm joint, a sensor at rest: std 2e-4) would otherwise turn tiny later
 #: deviations into +-10 inputs; a cloned keyframe kick then acted at random on new seeds
