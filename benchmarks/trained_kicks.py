@@ -21,25 +21,9 @@ import numpy as np
 from kicklab.env import make_env
 from kicklab.episodes import run_episode
 from kicklab.kickfile import read_kick_file
-from kicklab.kicks import load_kick
+from kicklab.kicks import NoisyKick, load_kick
 
 FIRST_SEED = 900_000_000
-
-
-class _Noisy:
-    """A kick whose every action gets Gaussian noise (the training-time behaviour)."""
-
-    def __init__(self, kick, std: float, seed: int) -> None:
-        self.kick, self.std = kick, std
-        self.name, self.robot = kick.name, kick.robot
-        self.rng = np.random.default_rng(seed)
-
-    def reset(self, actions) -> None:
-        self.kick.reset(actions)
-
-    def act(self, obs, cycle):
-        a = self.kick.act(obs, cycle)
-        return np.clip(a + self.rng.normal(0.0, self.std, a.shape), -1.0, 1.0)
 
 
 def _rows(args: tuple[str, str, str, list[int], float]) -> list[tuple[float, float, bool]]:
@@ -48,7 +32,7 @@ def _rows(args: tuple[str, str, str, list[int], float]) -> list[tuple[float, flo
     env = make_env(robot, task, **kwargs)
     kick = load_kick(ref, robot)
     if noise > 0:
-        kick = _Noisy(kick, noise, seeds[0])
+        kick = NoisyKick(kick, noise, seeds[0])
     out = []
     for s in seeds:
         r = run_episode(env, kick, s)

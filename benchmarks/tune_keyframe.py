@@ -10,14 +10,18 @@ values in ``PARAMS``.  Each candidate plays seeded episodes 0..N-1 of the
 straight task at every listed physics substep count, so the kick found must
 work whatever the step size.  The score rewards ball distance (30% of it after
 a fall), standing through the 88 cycles, and kicks of >= 2.2 m that stay up,
-and subtracts the spread of the mean distance between substep counts.  The
-best candidate is written as a keyframe TOML file with this command in it.
+and subtracts the spread of the mean distance between substep counts
+(``--objective distance``: the ball's forward distance alone, falls allowed -- how
+far this kick shape can get the ball at all).  ``--robot nao`` tunes the same
+motion without the toe joints.  The best candidate is written as a keyframe TOML
+file with this command in it.
 """
 
 from __future__ import annotations
 
 import argparse
 import sys
+from pathlib import Path
 from dataclasses import replace
 
 import numpy as np
@@ -53,17 +57,31 @@ def decode(x: np.ndarray) -> dict[str, float]:
     for (name, (lo, hi, _)), v in zip(PARAMS.items(), x):
         value = lo + float(np.clip(v, 0.0, 1.0)) * (hi - lo)
         out[name] = int(round(value)) if name.endswith("cycles") else value
+    # the three moving phases leave at least one cycle of the 18 for the recovery
+    out["swing_cycles"] = min(out["swing_cycles"], 17 - out["shift_cycles"] - out["wind_cycles"])
     return out
 
 
-def to_toml(c: dict[str, float], made_by: str = "") -> str:
-    """The keyframe file of a candidate."""
+def _robot_joints(robot: str, text: str) -> str:
+    """``text`` without the toe joints' lines when the robot has no toes (NAO)."""
+    if robot == "naotoe":
+        return text
+    return "".join(line for line in text.splitlines(keepends=True) if "le7 " not in line)
+
+
+def to_toml(c: dict[str, float], made_by: str = "", robot: str = "naotoe") -> str:
+    """The keyframe file of a candidate (the toe entries are dropped for NAO)."""
+    name, model = ("keyframe", "NAOToe") if robot == "naotoe" else (f"keyframe-{robot}", "NAO")
+    return _robot_joints(robot, _keyframe_text(c, made_by, name, robot, model))
+
+
+def _keyframe_text(c: dict[str, float], made_by: str, name: str, robot: str, model: str) -> str:
     sh = c["shift"]
     recover = max(1, 18 - c["shift_cycles"] - c["wind_cycles"] - c["swing_cycles"])
     return (
-        "# Hand-designed open-loop right-leg kick for NAOToe, played in the 18 learning\n"
+        f"# Hand-designed open-loop right-leg kick for {model}, played in the 18 learning\n"
         "# cycles after the trigger. Angles in degrees (SimSpark signs), speeds in rad/s.\n"
-        f'name = "keyframe"\nrobot = "naotoe"\n'
+        f'name = "{name}"\nrobot = "{robot}"\n'
         'description = "Shift the weight left, wind up, swing through the ball, recover."\n'
         f'made_by = "{made_by}"\n\n'
         f"[[phase]]  # shift the weight onto the left foot, unload the right\n"
@@ -93,15 +111,20 @@ def from_toml(path: str) -> dict[str, float]:
     return {"shift": j[0]["lle2"], "lift_knee": STAND["knee"] - j[0]["rle4"],
             "lean": j[1]["lle3"] - STAND["hip"], "support_ankle": j[1]["lle5"] - STAND["ankle"],
             "wind_hip": j[1]["rle3"], "wind_knee": j[1]["rle4"], "wind_ankle": j[1]["rle5"],
-            "wind_toe": j[1]["rle7"], "swing_hip": j[2]["rle3"], "swing_knee": j[2]["rle4"],
-            "swing_ankle": j[2]["rle5"], "swing_toe": j[2]["rle7"],
+            "wind_toe": j[1].get("rle7", 0.0), "swing_hip": j[2]["rle3"],
+            "swing_knee": j[2]["rle4"], "swing_ankle": j[2]["rle5"],
+            "swing_toe": j[2].get("rle7", 0.0),
             "shift_cycles": raw[0]["cycles"], "wind_cycles": raw[1]["cycles"],
             "swing_cycles": raw[2]["cycles"]}
 
 
-def evaluate(envs, path: str, episodes: int,
-             good_bonus: float = 2.0) -> tuple[float, list[float], int, int]:
-    """(score, mean distance per env, falls, good kicks) on seeds 0..episodes-1 in each env."""
+def evaluate(envs, path: str, episodes: int, good_bonus: float = 2.0,
+             objective: str = "kick") -> tuple[float, list[float], int, int]:
+    """(score, mean distance per env, falls, good kicks) on seeds 0..episodes-1 in each env.
+
+    ``objective`` "kick" scores a kick that stays up; "distance" scores the ball's
+    forward distance alone, falls allowed (how far any kick of this shape gets the ball).
+    """
     kick = read_keyframe(path)
     value, means, falls, good = 0.0, [], 0, 0
     for env in envs:
@@ -109,10 +132,16 @@ def evaluate(envs, path: str, episodes: int,
         means.append(float(np.mean([r.distance for r in rows])))
         falls += sum(r.fell for r in rows)
         good += sum(r.distance >= 2.0 and not r.fell for r in rows)
-        value += float(np.mean([(0.3 if r.fell else 1.0) * min(r.distance, 6.0)
-                                + 3.0 * r.stable_cycles / 88
-                                + good_bonus * (r.distance >= 2.2 and not r.fell) for r in rows]))
+        value += float(np.mean([_score(r, good_bonus, objective) for r in rows]))
     return value / len(envs) - (max(means) - min(means)), means, falls, good
+
+
+def _score(r, good_bonus: float, objective: str) -> float:
+    """One episode's score under the objective."""
+    if objective == "distance":
+        return float(r.ball_end[0])
+    return ((0.3 if r.fell else 1.0) * min(r.distance, 6.0) + 3.0 * r.stable_cycles / 88
+            + good_bonus * (r.distance >= 2.2 and not r.fell))
 
 
 def main() -> None:
@@ -120,6 +149,7 @@ def main() -> None:
     import cma
 
     ap = argparse.ArgumentParser(description=__doc__.split("\n")[0])
+    ap.add_argument("--robot", choices=["naotoe", "nao"], default="naotoe")
     ap.add_argument("--evals", type=int, default=240)
     ap.add_argument("--episodes", type=int, default=8)
     ap.add_argument("--substeps", type=int, nargs="+", default=[1, 2])
@@ -128,11 +158,14 @@ def main() -> None:
     ap.add_argument("--start", help="a keyframe file written by this script to start from "
                     "instead of the hand-made values")
     ap.add_argument("--sigma", type=float, default=0.15)
+    ap.add_argument("--objective", choices=["kick", "distance"], default="kick",
+                    help="kick: long kicks that stay up; distance: ball distance alone, "
+                    "falls allowed")
     ap.add_argument("--good-bonus", type=float, default=2.0,
                     help="score added per kick of >= 2.2 m that stays up")
     args = ap.parse_args()
     command = "python benchmarks/tune_keyframe.py " + " ".join(sys.argv[1:])
-    envs = [make_env("naotoe", "straight", physics=replace(PhysicsSettings(), substeps=s))
+    envs = [make_env(args.robot, "straight", physics=replace(PhysicsSettings(), substeps=s))
             for s in args.substeps]
     start = {k: v[2] for k, v in PARAMS.items()}
     if args.start:
@@ -147,17 +180,20 @@ def main() -> None:
         for x in xs:
             cand = decode(x)
             with open(tmp, "w") as fh:
-                fh.write(to_toml(cand))
-            score, means, falls, good = evaluate(envs, tmp, args.episodes, args.good_bonus)
+                fh.write(to_toml(cand, robot=args.robot))
+            score, means, falls, good = evaluate(envs, tmp, args.episodes, args.good_bonus,
+                                                    args.objective)
             print(f"{i:3d} score {score:6.2f} means {' '.join(f'{m:.2f}' for m in means)} "
                   f"falls {falls} good {good}", flush=True)
             if score > best:
                 best = score
                 with open(args.out, "w") as fh:
-                    fh.write(to_toml(cand, f"{command} (evaluation {i}, score {score:.2f})"))
+                    fh.write(to_toml(cand, f"{command} (evaluation {i}, score {score:.2f})",
+                                     args.robot))
             losses.append(-score)
             i += 1
         es.tell(xs, losses)
+    Path(tmp).unlink(missing_ok=True)
     print("best score", best)
 
 

@@ -85,6 +85,7 @@ def _open_run(resume, profile, multi_dir, robot, name, runs_dir, overrides, trus
         budget = {k: overrides[k] for k in RESUME_FLAGS if overrides[k] is not None}
         if budget:
             run.update_profile(run.profile().with_overrides(**budget))
+        run.record_command(command)
         return run
     resolved = _resolve(profile, multi_dir, robot, overrides)
     name = name or f"{resolved.name}-{time.strftime('%Y%m%d-%H%M%S')}"

@@ -98,7 +98,17 @@ class RunFolder:
 
     def command(self) -> str:
         """The command that created the run."""
-        return (self.path / "command.txt").read_text().strip()
+        return self.commands()[0]
+
+    def commands(self) -> list[str]:
+        """Every command that ran the run: the one that created it, then each resume."""
+        lines = (self.path / "command.txt").read_text().splitlines()
+        return [line.strip() for line in lines if line.strip()] or [""]
+
+    def record_command(self, command: str) -> None:
+        """Append a resume's command to ``command.txt`` (atomically)."""
+        history = [*self.commands(), command]
+        atomic.write_text(self.path / "command.txt", "\n".join(history) + "\n")
 
     def logger(self) -> logging.Logger:
         """A logger writing to ``train.log`` (appending across resumes)."""
@@ -176,7 +186,8 @@ class RunFolder:
                 "net_arch": list(profile.net_arch), "activation": "tanh",
                 "obs_size": int(model.observation_space.shape[0]),
                 "action_size": int(model.action_space.shape[0]),
-                "profile": profile.to_dict(), "command": self.command(), "seed": profile.seed,
+                "profile": profile.to_dict(), "command": self.command(),
+                "commands": self.commands(), "seed": profile.seed,
                 "metrics": {"update": state.update, "steps": state.steps,
                             "episodes": state.episodes, "wall_s": round(state.wall_s, 1),
                             **({} if stats is None else _finite(stats.row()))}}

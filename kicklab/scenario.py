@@ -23,6 +23,7 @@ from kicklab.sensors import Percept
 from kicklab.world import CYCLE, World, WorldSnapshot
 
 KICK_CYCLES = 18
+RECOVERIES = ("step", "stand")
 
 
 @dataclass(frozen=True)
@@ -43,6 +44,13 @@ class ScenarioParams:
     ball_end: str = "predict"  #: "predict" (drag law once rolling) or "simulate"
     fall_up_z: float = 0.5  #: fallen when the torso's up vector z drops below this
     fall_height: float = 0.22  #: ... or the torso centre below this height, m
+    #: after the kick: "step" in place (the paper) or "stand" still in the stand pose
+    recovery: str = "step"
+
+    def __post_init__(self) -> None:
+        if self.recovery not in RECOVERIES:
+            raise ValueError(f"recovery must be one of {', '.join(RECOVERIES)}, "
+                             f"got {self.recovery!r}")
 
 
 @dataclass
@@ -124,9 +132,13 @@ class KickScenario:
         while self.cycles_since_trigger() < p.stable_cycles:
             if self.fallen():
                 return self.cycles_since_trigger()
-            self._step(self.gait[k % len(self.gait)], "recover")
+            self._step(self._recovery_pose(k), "recover")
             k += 1
         return p.stable_cycles if not self.fallen() else self.cycles_since_trigger()
+
+    def _recovery_pose(self, k: int) -> np.ndarray:
+        """The targets of the k-th cycle after the kick."""
+        return self.stand if self.params.recovery == "stand" else self.gait[k % len(self.gait)]
 
     def ball_end(self) -> np.ndarray:
         """Ball position (x, y) ``rollout_seconds`` after now, predicted or simulated."""
@@ -137,7 +149,7 @@ class KickScenario:
             if p.ball_end == "predict" and ballmodel.is_rolling_on_ground(
                     pos, vel, spin, self.world.physics.ball.radius):
                 return pos[:2] + ballmodel.predict_rest_offset(vel[:2], left * CYCLE)
-            self._step(self.gait[k % len(self.gait)], "rollout")  # keep stepping in place
+            self._step(self._recovery_pose(k), "rollout")  # go on as in the recovery
             left, k = left - 1, k + 1
         return self.world.ball_state()[0][:2]
 

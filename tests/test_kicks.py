@@ -1,7 +1,9 @@
 """Invariants of kick files and loading."""
 
+import numpy as np
 import pytest
 
+from kicklab.env import make_env
 from kicklab.errors import KicklabError
 from kicklab.kicks import KeyframeKick, bundled_kicks, load_kick, read_keyframe
 
@@ -64,3 +66,24 @@ def test_wrong_robot(tmp_path):
     """A kick for NAOToe given to NAO is refused."""
     with pytest.raises(KicklabError, match="for robot 'naotoe'"):
         load_kick("keyframe", "nao")
+
+
+def test_noisy_kick_adds_seeded_bounded_noise():
+    """NoisyKick's actions are the kick's plus seeded noise, clipped to [-1, 1]."""
+    from kicklab.kicks import NoisyKick
+
+    env = make_env("naotoe", "straight")
+    obs, _ = env.reset(seed=0)
+    base = load_kick("keyframe", "naotoe")
+    base.reset(env.actions)
+    clean = base.act(obs, 0)
+    runs = []
+    for _ in range(2):
+        noisy = NoisyKick(load_kick("keyframe", "naotoe"), 0.05, seed=3)
+        noisy.reset(env.actions)
+        runs.append(noisy.act(obs, 0))
+    env.close()
+    assert np.array_equal(runs[0], runs[1])
+    assert np.all(np.abs(runs[0]) <= 1.0) and not np.allclose(runs[0], clean)
+    inside = np.abs(clean) < 0.8
+    assert np.abs(runs[0] - clean)[inside].max() < 0.05 * 6

@@ -39,3 +39,31 @@ def test_start_offset_in_rectangle():
     x, y, _ = env.world.torso_pose()[0]
     assert abs(x + 0.2) < 0.06 and abs(y - 0.05) < 0.06  # walked in place about 1 s
     env.close()
+
+
+def _recovery_air_cycles(recovery: str, seed: int = 2) -> int:
+    """Cycles of the recovery's last 24 (one step period) in which the right foot carries no
+    force; the kick's sway has died down by then."""
+    env = make_env("naotoe", "straight", scenario=with_scenario(recovery=recovery))
+    air = []
+
+    def hook(info):
+        if info.phase == "recover":
+            air.append(env.scenario.right_force() == 0.0)
+
+    r = run_episode(env, load_kick("keyframe", "naotoe"), seed, on_cycle=hook)
+    env.close()
+    assert not r.fell
+    return sum(air[-24:])
+
+
+def test_recovery_stand_keeps_the_feet_down():
+    """After the kick, "step" lifts the right foot again and again; "stand" keeps it down."""
+    assert _recovery_air_cycles("step") >= 5
+    assert _recovery_air_cycles("stand") == 0
+
+
+def test_unknown_recovery_is_an_error():
+    """A recovery other than step or stand is refused, naming the choices."""
+    with pytest.raises(ValueError, match="step, stand"):
+        with_scenario(recovery="hop")

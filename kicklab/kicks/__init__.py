@@ -36,6 +36,24 @@ class Kick(Protocol):
         """The action for learning cycle ``cycle`` (0-based) given the observation."""
 
 
+class NoisyKick:
+    """A kick whose every action gets Gaussian noise of std ``std`` (as PPO explores)."""
+
+    def __init__(self, kick: Kick, std: float, seed: int) -> None:
+        self.kick, self.std = kick, float(std)
+        self.name, self.robot = kick.name, kick.robot
+        self.rng = np.random.default_rng(seed)
+
+    def reset(self, actions: ActionMap) -> None:
+        """Start a new kick (the noise stream goes on)."""
+        self.kick.reset(actions)
+
+    def act(self, obs: np.ndarray, cycle: int) -> np.ndarray:
+        """The kick's action plus noise, clipped to [-1, 1]."""
+        a = self.kick.act(obs, cycle)
+        return np.clip(a + self.rng.normal(0.0, self.std, a.shape), -1.0, 1.0)
+
+
 @dataclass(frozen=True)
 class Phase:
     """Hold these joint targets (rad) at these speeds (rad/s) for ``cycles`` cycles."""
