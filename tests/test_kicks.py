@@ -87,3 +87,21 @@ def test_noisy_kick_adds_seeded_bounded_noise():
     assert np.all(np.abs(runs[0]) <= 1.0) and not np.allclose(runs[0], clean)
     inside = np.abs(clean) < 0.8
     assert np.abs(runs[0] - clean)[inside].max() < 0.05 * 6
+
+
+def test_noisy_kick_on_angles_leaves_the_speeds_alone():
+    """Noise on "angles" changes only the even (target-angle) entries; a bad choice is refused."""
+    from kicklab.kicks import NoisyKick
+
+    env = make_env("naotoe", "straight")
+    obs, _ = env.reset(seed=0)
+    base = load_kick("keyframe", "naotoe")
+    base.reset(env.actions)
+    clean = base.act(obs, 0)
+    noisy = NoisyKick(load_kick("keyframe", "naotoe"), 0.05, seed=3, on="angles")
+    noisy.reset(env.actions)
+    a = noisy.act(obs, 0)
+    env.close()
+    assert np.array_equal(a[1::2], clean[1::2]) and not np.allclose(a[0::2], clean[0::2])
+    with pytest.raises(KicklabError, match="angles"):
+        NoisyKick(base, 0.05, seed=3, on="elbows")

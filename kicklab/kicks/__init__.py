@@ -36,11 +36,20 @@ class Kick(Protocol):
         """The action for learning cycle ``cycle`` (0-based) given the observation."""
 
 
-class NoisyKick:
-    """A kick whose every action gets Gaussian noise of std ``std`` (as PPO explores)."""
+NOISE_ON = ("all", "angles", "speeds")
 
-    def __init__(self, kick: Kick, std: float, seed: int) -> None:
-        self.kick, self.std = kick, float(std)
+
+class NoisyKick:
+    """A kick whose actions get Gaussian noise of std ``std`` (as PPO explores).
+
+    ``on`` picks the action entries that get it: "all", "angles" (the target-angle
+    entries, even indices) or "speeds" (the max-speed entries, odd indices).
+    """
+
+    def __init__(self, kick: Kick, std: float, seed: int, on: str = "all") -> None:
+        if on not in NOISE_ON:
+            raise KicklabError(f"noise on {on!r}: choose one of {', '.join(NOISE_ON)}")
+        self.kick, self.std, self.on = kick, float(std), on
         self.name, self.robot = kick.name, kick.robot
         self.rng = np.random.default_rng(seed)
 
@@ -51,7 +60,10 @@ class NoisyKick:
     def act(self, obs: np.ndarray, cycle: int) -> np.ndarray:
         """The kick's action plus noise, clipped to [-1, 1]."""
         a = self.kick.act(obs, cycle)
-        return np.clip(a + self.rng.normal(0.0, self.std, a.shape), -1.0, 1.0)
+        noise = self.rng.normal(0.0, self.std, a.shape)
+        if self.on != "all":
+            noise[(1 if self.on == "angles" else 0)::2] = 0.0
+        return np.clip(a + noise, -1.0, 1.0)
 
 
 @dataclass(frozen=True)
