@@ -31,6 +31,8 @@ from kicklab.profiles import Profile, load_profile
 CHECKPOINT = "checkpoints/latest.pt"
 KICK = "kick.kick"
 RUN_FILES = ("profile.toml", "command.txt", "seed")
+#: metrics.csv columns that hold counts (written back as integers)
+COUNT_COLUMNS = ("update", "steps", "episodes", "rollout_steps", "dropped_episodes", "restarts")
 
 
 @dataclass
@@ -223,8 +225,7 @@ class RunFolder:
         w = csv.DictWriter(buf, fieldnames=list(rows[0]))
         w.writeheader()
         for r in rows:
-            w.writerow({k: (int(v) if k in ("update", "steps", "episodes") else v)
-                        for k, v in r.items()})
+            w.writerow({k: (int(v) if k in COUNT_COLUMNS else v) for k, v in r.items()})
         atomic.write_text(self.path / "metrics.csv", buf.getvalue())
 
     def plot(self) -> None:

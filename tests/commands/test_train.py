@@ -78,6 +78,8 @@ def test_resume_continues_the_step_count(quick_run, tmp_path, runner):
     assert rows[len(RunFolder(quick_run).metrics()) - 1] == before
     assert rows[-1]["update"] > before["update"] and rows[-1]["steps"] > before["steps"]
     assert "resumed at update" in (run / "train.log").read_text()
+    first = (run / "metrics.csv").read_text().splitlines()[1].split(",")
+    assert "." not in first[0] + first[1] + first[2] + first[8]  # counts stay integers
     history = RunFolder(run).commands()
     assert len(history) == 2 and "--resume" in history[1] and "--resume" not in history[0]
 
