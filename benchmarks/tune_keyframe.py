@@ -42,6 +42,8 @@ PARAMS = {
     "shift_cycles": (2.0, 5.0, 3.0), "wind_cycles": (2.0, 6.0, 4.0),
     "swing_cycles": (3.0, 8.0, 5.0),
 }
+#: with --reach: the support toe bends (heel up) and the support hip leans on in the swing
+REACH_PARAMS = {"support_toe": (0.0, 40.0, 3.0), "swing_lean": (-20.0, 20.0, 0.0)}
 STAND = {"hip": 24.1, "knee": -53.1, "ankle": 29.0}
 TOP = 6.1395
 
@@ -51,10 +53,10 @@ def _j(**joints) -> str:
                    for k, (a, s) in joints.items())
 
 
-def decode(x: np.ndarray) -> dict[str, float]:
+def decode(x: np.ndarray, params: dict = PARAMS) -> dict[str, float]:
     """Candidate parameters from a point of the unit cube."""
     out = {}
-    for (name, (lo, hi, _)), v in zip(PARAMS.items(), x):
+    for (name, (lo, hi, _)), v in zip(params.items(), x):
         value = lo + float(np.clip(v, 0.0, 1.0)) * (hi - lo)
         out[name] = int(round(value)) if name.endswith("cycles") else value
     # the three moving phases leave at least one cycle of the 18 for the recovery
@@ -92,14 +94,27 @@ def _keyframe_text(c: dict[str, float], made_by: str, name: str, robot: str, mod
         f"cycles = {c['wind_cycles']}\n"
         + _j(lle3=(STAND["hip"] + c["lean"], 3.0), lle5=(STAND["ankle"] + c["support_ankle"], 3.0),
              rle3=(c["wind_hip"], TOP), rle4=(c["wind_knee"], TOP), rle5=(c["wind_ankle"], TOP),
-             rle7=(c["wind_toe"], TOP))
+             rle7=(c["wind_toe"], TOP), **_reach_wind(c))
         + f"\n[[phase]]  # swing through the ball\ncycles = {c['swing_cycles']}\n"
         + _j(rle3=(c["swing_hip"], TOP), rle4=(c["swing_knee"], TOP),
-             rle5=(c["swing_ankle"], TOP), rle7=(c["swing_toe"], TOP))
+             rle5=(c["swing_ankle"], TOP), rle7=(c["swing_toe"], TOP), **_reach_swing(c))
         + f"\n[[phase]]  # back to the stand pose\ncycles = {recover}\n"
         + _j(lle2=(0.0, 3.0), rle2=(0.0, 3.0), lle6=(0.0, 3.0), rle6=(0.0, 3.0),
              lle3=(STAND["hip"], 3.0), lle5=(STAND["ankle"], 3.0), rle3=(STAND["hip"], 4.0),
-             rle4=(STAND["knee"], 4.0), rle5=(STAND["ankle"], 4.0), rle7=(0.0, 4.0)))
+             rle4=(STAND["knee"], 4.0), rle5=(STAND["ankle"], 4.0), rle7=(0.0, 4.0),
+             **({"lle7": (0.0, 3.0)} if "support_toe" in c else {})))
+
+
+def _reach_wind(c: dict[str, float]) -> dict[str, tuple[float, float]]:
+    """The --reach entries of the wind-up phase: the support toe bends."""
+    return {"lle7": (c["support_toe"], 3.0)} if "support_toe" in c else {}
+
+
+def _reach_swing(c: dict[str, float]) -> dict[str, tuple[float, float]]:
+    """The --reach entries of the swing phase: the support hip leans on."""
+    if "swing_lean" not in c:
+        return {}
+    return {"lle3": (STAND["hip"] + c["lean"] + c["swing_lean"], 3.0)}
 
 
 def from_toml(path: str) -> dict[str, float]:
@@ -115,7 +130,9 @@ def from_toml(path: str) -> dict[str, float]:
             "swing_knee": j[2]["rle4"], "swing_ankle": j[2]["rle5"],
             "swing_toe": j[2].get("rle7", 0.0),
             "shift_cycles": raw[0]["cycles"], "wind_cycles": raw[1]["cycles"],
-            "swing_cycles": raw[2]["cycles"]}
+            "swing_cycles": raw[2]["cycles"],
+            **({"support_toe": j[1]["lle7"]} if "lle7" in j[1] else {}),
+            **({"swing_lean": j[2]["lle3"] - j[1]["lle3"]} if "lle3" in j[2] else {})}
 
 
 def evaluate(envs, path: str, episodes: int, good_bonus: float = 2.0,
@@ -158,6 +175,8 @@ def main() -> None:
     ap.add_argument("--start", help="a keyframe file written by this script to start from "
                     "instead of the hand-made values")
     ap.add_argument("--sigma", type=float, default=0.15)
+    ap.add_argument("--reach", action="store_true",
+                    help="also search a support-toe bend and a swing-phase lean (more reach)")
     ap.add_argument("--objective", choices=["kick", "distance"], default="kick",
                     help="kick: long kicks that stay up; distance: ball distance alone, "
                     "falls allowed")
@@ -167,10 +186,11 @@ def main() -> None:
     command = "python benchmarks/tune_keyframe.py " + " ".join(sys.argv[1:])
     envs = [make_env(args.robot, "straight", physics=replace(PhysicsSettings(), substeps=s))
             for s in args.substeps]
-    start = {k: v[2] for k, v in PARAMS.items()}
+    params = {**PARAMS, **(REACH_PARAMS if args.reach else {})}
+    start = {k: v[2] for k, v in params.items()}
     if args.start:
-        start.update(from_toml(args.start))
-    x0 = np.array([(start[k] - lo) / (hi - lo) for k, (lo, hi, _) in PARAMS.items()])
+        start.update({k: v for k, v in from_toml(args.start).items() if k in params})
+    x0 = np.array([(start[k] - lo) / (hi - lo) for k, (lo, hi, _) in params.items()])
     es = cma.CMAEvolutionStrategy(x0, args.sigma, {"bounds": [0, 1], "seed": args.seed,
                                              "popsize": 10, "maxfevals": args.evals,
                                              "verbose": -9, "tolflatfitness": 1000})
@@ -178,7 +198,7 @@ def main() -> None:
     while not es.stop():
         xs, losses = es.ask(), []
         for x in xs:
-            cand = decode(x)
+            cand = decode(x, params)
             with open(tmp, "w") as fh:
                 fh.write(to_toml(cand, robot=args.robot))
             score, means, falls, good = evaluate(envs, tmp, args.episodes, args.good_bonus,

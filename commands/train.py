@@ -17,7 +17,7 @@ from kicklab.errors import KicklabError
 DEFAULT_PROFILES = {("naotoe", "straight"): "straight", ("naotoe", "multidir"): "multidir",
                     ("nao", "straight"): "nao-straight", ("nao", "multidir"): "nao-multidir"}
 #: flags that may change on --resume (the budget); the rest are fixed by the run's profile
-RESUME_FLAGS = ("steps", "hours")
+RESUME_FLAGS = ("steps", "hours", "collect_during_update")
 
 
 def _view(stats, eta: float, started: float, name: str) -> Table:
@@ -68,6 +68,8 @@ def _command_line() -> str:
         if ctx.get_parameter_source(param.name) != click.core.ParameterSource.COMMANDLINE:
             continue
         value, flag = ctx.params[param.name], param.opts[0]
+        if param.is_flag and param.secondary_opts and not value:
+            flag = param.secondary_opts[0]  # --no-...
         parts += [flag] if param.is_flag else [flag, shlex.quote(str(value))]
     return " ".join(parts)
 
@@ -79,8 +81,8 @@ def _open_run(resume, profile, multi_dir, robot, name, runs_dir, overrides, trus
     if resume:
         fixed = [k for k, v in overrides.items() if v is not None and k not in RESUME_FLAGS]
         if fixed or profile or multi_dir or robot or name:
-            raise KicklabError("--resume continues a run with its own profile; only --steps "
-                               "and --hours may change")
+            raise KicklabError("--resume continues a run with its own profile; only --steps, "
+                               "--hours and --[no-]collect-during-update may change")
         run = RunFolder.open(resume)
         budget = {k: overrides[k] for k in RESUME_FLAGS if overrides[k] is not None}
         if budget:
@@ -110,15 +112,19 @@ def _open_run(resume, profile, multi_dir, robot, name, runs_dir, overrides, trus
               help="where the env workers run")
 @click.option("--runs-dir", default="runs", show_default=True, help="parent of run folders")
 @click.option("--checkpoint-minutes", type=float, help="minutes between checkpoints")
+@click.option("--collect-during-update/--no-collect-during-update", default=None,
+              help="collect the next rollout while PPO updates (profile value by default; "
+              "may change on --resume)")
 @click.option("--trust", is_flag=True, help="allow an --init kick file that needs unpickling "
               "(an SB3 .zip); only for files you trust")
 def command(profile, multi_dir, robot, envs, workers, steps, hours, seed, name, init, resume,
-            backend, runs_dir, checkpoint_minutes, trust) -> None:
+            backend, runs_dir, checkpoint_minutes, collect_during_update, trust) -> None:
     """Train a kick with PPO; writes runs/NAME/ (profile, metrics, curve, checkpoints, kick)."""
     if seed is not None and seed < 0:
         raise KicklabError(f"--seed must be >= 0, got {seed}")
     overrides = {"envs": envs, "workers": workers, "steps": steps, "hours": hours, "seed": seed,
-                 "init": init, "checkpoint_minutes": checkpoint_minutes}
+                 "init": init, "checkpoint_minutes": checkpoint_minutes,
+                 "collect_during_update": collect_during_update}
     run = _open_run(resume, profile, multi_dir, robot, name, runs_dir, overrides, trust)
     from kicklab.training import train_run
 

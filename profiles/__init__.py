@@ -78,9 +78,12 @@ class Profile:
     init_std: float = 0.05
     """Initial standard deviation of the policy's Gaussian.  SB3's default 1 makes every
     episode fall, so nothing is learned; 0.02-0.05 around the start pose lets learning begin."""
-    collect_during_update: bool = True
+    collect_during_update: bool = False
     """Collect the next rollout while PPO updates on the last one (its first transitions then
-    come from the policy one update behind, with their log-probabilities); False waits."""
+    come from the policy one update behind, with their log-probabilities).  Off by default:
+    PPO's clip and target_kl are then centred on that older policy, which the current one is
+    already ~target_kl away from, so an update has almost no room left (a run's reward went
+    flat for 100 updates with it on, BENCHMARKS.md); it gains ~9% episodes/s."""
     normalize_obs: bool = True
     """Normalise observations with running mean and variance (like SB3's VecNormalize)."""
 

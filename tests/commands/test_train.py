@@ -139,6 +139,24 @@ def test_unknown_profile_key(runner):
                            "learning_rat", "odd.toml")
 
 
+def test_resume_may_switch_collection_during_updates(quick_run, tmp_path, runner):
+    """--resume --[no-]collect-during-update changes only that setting; the history says so."""
+    import shutil
+
+    run = tmp_path / "runs" / "c"
+    shutil.copytree(quick_run, run)
+    before = RunFolder(run).profile()
+    for flag, value in (("--collect-during-update", True), ("--no-collect-during-update", False)):
+        steps = int(RunFolder(run).metrics()[-1]["steps"]) + 128
+        result = runner.invoke(cli, ["train", "--resume", str(run), "--steps", str(steps), flag])
+        assert result.exit_code == 0, result.output
+        after = RunFolder(run).profile()
+        assert after.collect_during_update is value
+        assert after.with_overrides(collect_during_update=before.collect_during_update,
+                                    steps=before.steps) == before
+        assert RunFolder(run).commands()[-1].endswith(flag)
+
+
 def test_resume_of_a_folder_that_is_not_a_run(runner):
     """--resume of a folder without a run's files says it is not a run."""
     Path("notarun").mkdir()
