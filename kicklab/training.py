@@ -10,11 +10,12 @@ SIGTERM stops after the current phase with a checkpoint and the kick saved.
 Only real, complete transitions enter a rollout; the observation normaliser
 sees only real observations; ``num_timesteps`` counts real transitions.
 The pool acts with ``Actor``, a copy of the policy refreshed after every
-update.  With ``collect_during_update`` (the default) the next rollout is
+update.  With ``collect_during_update`` (off by default) the next rollout is
 collected while PPO updates on the last one, so the workers do not idle
 through the update; that rollout's early transitions come from the policy one
 update behind, and keep its log-probabilities, so PPO's ratio is the right
-importance weight.  Episodes still in flight when a rollout is complete
+importance weight -- but PPO's clip and ``target_kl`` are then centred on that
+older policy, and learning stalled (BENCHMARKS.md).  Episodes still in flight when a rollout is complete
 continue into the next one the same way.  Values are recomputed with the
 current value net before the advantages.
 """
