@@ -105,3 +105,20 @@ def test_noisy_kick_on_angles_leaves_the_speeds_alone():
     assert np.array_equal(a[1::2], clean[1::2]) and not np.allclose(a[0::2], clean[0::2])
     with pytest.raises(KicklabError, match="angles"):
         NoisyKick(base, 0.05, seed=3, on="elbows")
+
+
+def test_keyframe_tuner_writes_back_the_bundled_kick(tmp_path):
+    """The tuner's parameter read-back of the bundled kick writes the same phases (so its
+    recorded command still describes the bundled file), also with the --reach entries."""
+    import tomllib
+
+    from benchmarks.tune_keyframe import from_toml, to_toml
+
+    path = bundled_kicks()["keyframe"]
+    params = from_toml(str(path))
+    assert tomllib.loads(to_toml(params))["phase"] == tomllib.loads(path.read_text())["phase"]
+    reach = tmp_path / "reach.toml"
+    reach.write_text(to_toml({**params, "support_toe": 10.0, "swing_lean": -3.0}))
+    back = from_toml(str(reach))
+    assert back["support_toe"] == 10.0 and back["swing_lean"] == -3.0
+    assert read_keyframe(reach).robot == "naotoe"
