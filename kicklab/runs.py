@@ -171,6 +171,9 @@ class RunFolder:
             norm.rms.mean = tensors["obs_rms.mean"].double().numpy().copy()
             norm.rms.var = tensors["obs_rms.var"].double().numpy().copy()
             norm.rms.count = 1e4  # a trained kick's stats: one rollout must not swamp them
+        if meta.get("task") == "straight" and profile.task == "multidir":
+            open_task_inputs(model, norm, profile)
+            log.info("straight kick -> multidir: direction and distance inputs opened")
         log.info("initialised from kick %s (%s)", profile.init, meta.get("name"))
 
     def save(self, model, norm, state: Checkpoint, stats) -> None:
@@ -236,6 +239,24 @@ class RunFolder:
         if rows:
             atomic.write_with(self.path / "curve.png",
                               lambda tmp: training_curve(rows, tmp, title=self.path.name))
+
+
+def open_task_inputs(model, norm, profile: Profile) -> None:
+    """Let a straight kick start a multidir run: the desired direction and distance (the last
+    two observations) were constant in the straight task, so their first-layer weights never
+    trained and their normaliser variance sits at its floor.  Zero those weights (the kick acts
+    exactly as before, whatever the inputs) and give the normaliser the task's uniform ranges."""
+
+    cols = [-2, -1]
+    extractor = model.policy.mlp_extractor
+    with torch.no_grad():
+        for net in (extractor.policy_net, extractor.value_net):
+            net[0].weight[:, cols] = 0.0
+    if norm.enabled:
+        lo, hi = (math.radians(a) for a in profile.directions)
+        dlo, dhi = (d / 10 for d in profile.distances)  # the observation holds distance / 10
+        norm.rms.mean[cols] = ((lo + hi) / 2, (dlo + dhi) / 2)
+        norm.rms.var[cols] = ((hi - lo) ** 2 / 12, (dhi - dlo) ** 2 / 12)
 
 
 def check_init(profile: Profile, trust: bool = False) -> tuple[dict, dict]:

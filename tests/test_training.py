@@ -105,3 +105,28 @@ def test_train_run_counts_real_transitions(tmp_path, overlap):
     assert not result.interrupted and rows[-1]["steps"] >= 300
     assert rows[-1]["steps"] == sum(r["rollout_steps"] for r in rows)
     assert all(r["rollout_steps"] >= p.rollout_steps for r in rows)
+
+
+def test_straight_kick_opened_for_multidir_ignores_the_task_inputs(env):
+    """After open_task_inputs the policy's mean action and value do not depend on the desired
+    direction and distance, and the normaliser holds the multidir ranges for them."""
+    import math
+
+    from kicklab.runs import open_task_inputs
+
+    p = load_profile("multidir")
+    model = build_model(p, env.observation_space, env.action_space, 0)
+    norm = Normaliser(env.observation_space.shape[0], True)
+    open_task_inputs(model, norm, p)
+    obs, _ = env.reset(seed=3)
+    batch = np.repeat(obs[None], 2, axis=0)
+    batch[1, -2:] = (math.radians(40.0), 0.9)  # another desired direction and distance
+    with torch.no_grad():
+        x = torch.as_tensor(norm(batch))
+        actions = model.policy(x, deterministic=True)[0].numpy()
+        values = model.policy.predict_values(x).numpy()
+    np.testing.assert_allclose(actions[0], actions[1], atol=1e-6)
+    np.testing.assert_allclose(values[0], values[1], atol=1e-6)
+    assert norm.rms.mean[-2] == pytest.approx(0.0)
+    assert norm.rms.var[-2] == pytest.approx(math.radians(90.0) ** 2 / 12)
+    assert norm.rms.mean[-1] == pytest.approx(0.65)
