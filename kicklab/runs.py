@@ -25,8 +25,9 @@ import torch
 from kicklab import atomic
 from kicklab.errors import KicklabError
 from kicklab.kickfile import load_policy_state, policy_state, read_kick_file, save_kick_file
-from kicklab.layout import LAYOUT_VERSION
+from kicklab.layout import LAYOUT_VERSION, obs_fields
 from kicklab.profiles import Profile, load_profile
+from kicklab.robot import get_robot
 
 CHECKPOINT = "checkpoints/latest.pt"
 KICK = "kick.kick"
@@ -243,11 +244,11 @@ class RunFolder:
 
 def open_task_inputs(model, norm, profile: Profile) -> None:
     """Let a straight kick start a multidir run: the desired direction and distance (the last
-    two observations) were constant in the straight task, so their first-layer weights never
+    observations) were constant in the straight task, so their first-layer weights never
     trained and their normaliser variance sits at its floor.  Zero those weights (the kick acts
     exactly as before, whatever the inputs) and give the normaliser the task's uniform ranges."""
-
-    cols = [-2, -1]
+    fields = obs_fields(get_robot(profile.robot))
+    cols = [fields["direction"].start, fields["distance"].start]
     extractor = model.policy.mlp_extractor
     with torch.no_grad():
         for net in (extractor.policy_net, extractor.value_net):

@@ -15,9 +15,9 @@ collected while PPO updates on the last one, so the workers do not idle
 through the update; that rollout's early transitions come from the policy one
 update behind, and keep its log-probabilities, so PPO's ratio is the right
 importance weight -- but PPO's clip and ``target_kl`` are then centred on that
-older policy, and learning stalled (BENCHMARKS.md).  Episodes still in flight when a rollout is complete
-continue into the next one the same way.  Values are recomputed with the
-current value net before the advantages.
+older policy, and learning stalled (BENCHMARKS.md).  Episodes still in flight
+when a rollout is complete continue into the next one the same way.  Values are
+recomputed with the current value net before the advantages.
 """
 
 from __future__ import annotations

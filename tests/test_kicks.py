@@ -68,8 +68,8 @@ def test_wrong_robot(tmp_path):
         load_kick("keyframe", "nao")
 
 
-def test_noisy_kick_adds_seeded_bounded_noise():
-    """NoisyKick's actions are the kick's plus seeded noise, clipped to [-1, 1]."""
+def _first_actions(on: str = "all") -> tuple[np.ndarray, list[np.ndarray]]:
+    """The keyframe kick's first action, and that of two NoisyKicks (std 0.05, seed 3)."""
     from kicklab.kicks import NoisyKick
 
     env = make_env("naotoe", "straight")
@@ -77,12 +77,18 @@ def test_noisy_kick_adds_seeded_bounded_noise():
     base = load_kick("keyframe", "naotoe")
     base.reset(env.actions)
     clean = base.act(obs, 0)
-    runs = []
+    noisy = []
     for _ in range(2):
-        noisy = NoisyKick(load_kick("keyframe", "naotoe"), 0.05, seed=3)
-        noisy.reset(env.actions)
-        runs.append(noisy.act(obs, 0))
+        kick = NoisyKick(load_kick("keyframe", "naotoe"), 0.05, seed=3, on=on)
+        kick.reset(env.actions)
+        noisy.append(kick.act(obs, 0))
     env.close()
+    return clean, noisy
+
+
+def test_noisy_kick_adds_seeded_bounded_noise():
+    """NoisyKick's actions are the kick's plus seeded noise, clipped to [-1, 1]."""
+    clean, runs = _first_actions()
     assert np.array_equal(runs[0], runs[1])
     assert np.all(np.abs(runs[0]) <= 1.0) and not np.allclose(runs[0], clean)
     inside = np.abs(clean) < 0.8
@@ -93,18 +99,10 @@ def test_noisy_kick_on_angles_leaves_the_speeds_alone():
     """Noise on "angles" changes only the even (target-angle) entries; a bad choice is refused."""
     from kicklab.kicks import NoisyKick
 
-    env = make_env("naotoe", "straight")
-    obs, _ = env.reset(seed=0)
-    base = load_kick("keyframe", "naotoe")
-    base.reset(env.actions)
-    clean = base.act(obs, 0)
-    noisy = NoisyKick(load_kick("keyframe", "naotoe"), 0.05, seed=3, on="angles")
-    noisy.reset(env.actions)
-    a = noisy.act(obs, 0)
-    env.close()
+    clean, (a, _) = _first_actions("angles")
     assert np.array_equal(a[1::2], clean[1::2]) and not np.allclose(a[0::2], clean[0::2])
     with pytest.raises(KicklabError, match="angles"):
-        NoisyKick(base, 0.05, seed=3, on="elbows")
+        NoisyKick(load_kick("keyframe", "naotoe"), 0.05, seed=3, on="elbows")
 
 
 def test_keyframe_tuner_writes_back_the_bundled_kick(tmp_path):
