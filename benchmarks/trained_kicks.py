@@ -20,7 +20,6 @@ import numpy as np
 
 from kicklab.env import make_env
 from kicklab.episodes import run_episode
-from kicklab.kickfile import read_kick_file
 from kicklab.kicks import NoisyKick, load_kick
 
 FIRST_SEED = 900_000_000
@@ -41,6 +40,13 @@ def _rows(args: tuple[str, str, str, list[int], float]) -> list[tuple[float, flo
     return out
 
 
+def kick_robot_task(ref: str) -> tuple[str, str]:
+    """(robot, task) of a bundled kick or kick file; keyframe kicks are straight kicks."""
+    kick = load_kick(ref)
+    meta = getattr(kick, "meta", {})
+    return kick.robot, meta.get("task") or "straight"
+
+
 def main() -> None:
     """Print the kick's statistics."""
     ap = argparse.ArgumentParser(description=__doc__.split("\n")[0])
@@ -50,8 +56,7 @@ def main() -> None:
     ap.add_argument("--first-seed", type=int, default=FIRST_SEED)
     ap.add_argument("--noise", type=float, default=0.0, help="action noise std (0 = mean)")
     args = ap.parse_args()
-    _, meta = read_kick_file(args.kick) if args.kick.endswith(".kick") else (None, {})
-    robot, task = meta.get("robot", "naotoe"), meta.get("task") or "straight"
+    robot, task = kick_robot_task(args.kick)
     seeds = list(range(args.first_seed, args.first_seed + args.episodes))
     jobs = [(args.kick, robot, task, seeds[i::args.processes], args.noise)
             for i in range(args.processes)]

@@ -1,6 +1,7 @@
 """Reward terms: pure functions and the fall-credit option."""
 
 import numpy as np
+import pytest
 
 from kicklab.env import make_env
 from kicklab.rewards import credit_on_fall, fall_term, straight_terms, total
@@ -31,3 +32,18 @@ def test_env_no_credit_for_falling_kick():
     assert info["fell"]
     assert info["reward_terms"]["forward"] == 0.0
     assert reward == total(info["reward_terms"], {"forward": 1, "lateral": 1, "fall": 1})
+
+
+def test_multidir_oracle_bound():
+    """The multidir oracle: a kick reaching every desired distance scores 100, a fall scores
+    only its fall term, and a kick must reach 4.70 m every time for a mean reward of 75."""
+    from benchmarks.multidir_bound import needed_distance, oracle_reward
+
+    desired = np.linspace(3.0, 10.0, 71)
+    far = oracle_reward(np.array([12.0]), np.array([88]), np.array([False]), desired)
+    fallen = oracle_reward(np.array([12.0]), np.array([44]), np.array([True]), desired)
+    short = oracle_reward(np.array([3.0]), np.array([88]), np.array([False]), desired)
+    assert far == pytest.approx(100.0)
+    assert fallen == pytest.approx(-12.5)
+    assert short == pytest.approx(100.0 * np.mean(3.0 / desired))
+    assert needed_distance() == pytest.approx(4.70, abs=0.01)

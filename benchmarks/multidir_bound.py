@@ -1,0 +1,98 @@
+"""How much multi-directional reward a straight kick's distances allow at best.
+
+    python benchmarks/multidir_bound.py [KICK] [--episodes 400] [--processes 2]
+
+The multi-directional reward (paper V-E) is 100 (d0 - d)/d0 - 25 (1 - s/88) for a
+desired ball end at distance d0; a kick that goes exactly in the desired direction
+but only k < d0 far earns 100 k/d0.  This script kicks the straight kick KICK
+(default the bundled ``ppo``) on held-out seeds and scores an *oracle* that aims
+every one of those kicks exactly at a desired direction and distance drawn from the
+evaluation band (-30..30 deg, 3..10 m), shortening it at will but never lengthening
+it: the best mean reward a multi-directional kick with these distances could reach,
+if turning the kick cost nothing.  It also prints the distance a kick would need to
+reach every time for the mean reward to be 75 (the issue's target).
+"""
+
+from __future__ import annotations
+
+import argparse
+import multiprocessing as mp
+
+import numpy as np
+
+from kicklab.env import make_env
+from kicklab.episodes import run_episode
+from kicklab.kicks import load_kick
+from kicklab.rewards import MULTIDIR_WEIGHTS, fall_term
+
+FIRST_SEED = 900_000_000
+DISTANCES = (3.0, 10.0)
+TARGET = 75.0
+
+
+def _kicks(args: tuple[str, list[int]]) -> list[tuple[float, int, bool]]:
+    ref, seeds = args
+    env = make_env("naotoe", "straight")
+    kick = load_kick(ref, "naotoe")
+    out = []
+    for s in seeds:
+        r = run_episode(env, kick, s)
+        out.append((r.distance, r.stable_cycles, r.fell))
+    env.close()
+    return out
+
+
+def oracle_reward(distance: np.ndarray, stable: np.ndarray, fell: np.ndarray,
+                  desired: np.ndarray) -> float:
+    """Mean reward when each kick is aimed exactly and cut to at most each desired distance.
+
+    A kick that fell gets only the fall term (the profiles give no distance credit on a fall).
+    """
+    reach = np.minimum(distance[:, None], desired[None, :]) / desired[None, :]
+    accuracy = np.where(fell[:, None], 0.0, reach)
+    fall = np.array([fall_term(int(s)) for s in stable])[:, None]
+    reward = MULTIDIR_WEIGHTS["accuracy"] * accuracy + MULTIDIR_WEIGHTS["fall"] * fall
+    return float(reward.mean())
+
+
+def needed_distance(target: float = TARGET) -> float:
+    """The distance a kick must reach every time, aimed exactly, for mean reward ``target``."""
+    lo, hi = DISTANCES
+    desired = np.linspace(lo, hi, 7001)
+    a, b = lo, hi
+    for _ in range(60):
+        mid = 0.5 * (a + b)
+        mean = 100.0 * float(np.mean(np.minimum(mid, desired) / desired))
+        a, b = (mid, b) if mean < target else (a, mid)
+    return 0.5 * (a + b)
+
+
+def main() -> None:
+    """Print the oracle bound for the kick's distances."""
+    ap = argparse.ArgumentParser(description=__doc__.split("\n")[0])
+    ap.add_argument("kick", nargs="?", default="ppo")
+    ap.add_argument("--episodes", type=int, default=400)
+    ap.add_argument("--processes", type=int, default=2)
+    ap.add_argument("--first-seed", type=int, default=FIRST_SEED)
+    args = ap.parse_args()
+    seeds = list(range(args.first_seed, args.first_seed + args.episodes))
+    jobs = [(args.kick, seeds[i::args.processes]) for i in range(args.processes)]
+    with mp.get_context("forkserver").Pool(args.processes) as pool:
+        rows = [r for part in pool.map(_kicks, jobs) for r in part]
+    distance = np.array([r[0] for r in rows])
+    stable = np.array([r[1] for r in rows])
+    fell = np.array([r[2] for r in rows], dtype=bool)
+    desired = np.linspace(*DISTANCES, 71)
+    bound = oracle_reward(distance, stable, fell, desired)
+    print(f"straight kick {args.kick}: {len(rows)} kicks, mean {distance.mean():.2f} m, "
+          f"falls {100 * fell.mean():.1f}%")
+    print(f"  oracle multidir reward (aimed exactly, {DISTANCES[0]:g}..{DISTANCES[1]:g} m): "
+          f"{bound:.1f}")
+    print(f"  a kick must reach {needed_distance():.2f} m every time for a mean reward of "
+          f"{TARGET:g}")
+    print(f"  the paper's ~8.5 m straight kick would allow "
+          f"{100 * np.mean(np.minimum(8.5, desired) / desired):.1f}")
+
+
+if __name__ == "__main__":
+    main()
