@@ -1,6 +1,6 @@
 """How much multi-directional reward a straight kick's distances allow at best.
 
-    python benchmarks/multidir_bound.py [KICK] [--episodes 400] [--processes 2]
+    python -m benchmarks.multidir_bound [KICK] [--episodes 400] [--processes 2]
 
 The multi-directional reward (paper V-E) is 100 (d0 - d)/d0 - 25 (1 - s/88) for a
 desired ball end at distance d0; a kick that goes exactly in the desired direction
@@ -20,26 +20,12 @@ import multiprocessing as mp
 
 import numpy as np
 
-from kicklab.env import make_env
-from kicklab.episodes import run_episode
-from kicklab.kicks import load_kick
+from benchmarks.trained_kicks import kick_rows
 from kicklab.rewards import MULTIDIR_WEIGHTS, fall_term
 
 FIRST_SEED = 900_000_000
 DISTANCES = (3.0, 10.0)
 TARGET = 75.0
-
-
-def _kicks(args: tuple[str, list[int]]) -> list[tuple[float, int, bool]]:
-    ref, seeds = args
-    env = make_env("naotoe", "straight")
-    kick = load_kick(ref, "naotoe")
-    out = []
-    for s in seeds:
-        r = run_episode(env, kick, s)
-        out.append((r.distance, r.stable_cycles, r.fell))
-    env.close()
-    return out
 
 
 def oracle_reward(distance: np.ndarray, stable: np.ndarray, fell: np.ndarray,
@@ -76,11 +62,12 @@ def main() -> None:
     ap.add_argument("--first-seed", type=int, default=FIRST_SEED)
     args = ap.parse_args()
     seeds = list(range(args.first_seed, args.first_seed + args.episodes))
-    jobs = [(args.kick, seeds[i::args.processes]) for i in range(args.processes)]
+    jobs = [(args.kick, "naotoe", "straight", seeds[i::args.processes], 0.0)
+            for i in range(args.processes)]
     with mp.get_context("forkserver").Pool(args.processes) as pool:
-        rows = [r for part in pool.map(_kicks, jobs) for r in part]
+        rows = [r for part in pool.map(kick_rows, jobs) for r in part]
     distance = np.array([r[0] for r in rows])
-    stable = np.array([r[1] for r in rows])
+    stable = np.array([r[3] for r in rows])
     fell = np.array([r[2] for r in rows], dtype=bool)
     desired = np.linspace(*DISTANCES, 71)
     bound = oracle_reward(distance, stable, fell, desired)

@@ -25,7 +25,8 @@ from kicklab.kicks import NoisyKick, load_kick
 FIRST_SEED = 900_000_000
 
 
-def _rows(args: tuple[str, str, str, list[int], float]) -> list[tuple[float, float, bool]]:
+def kick_rows(args: tuple[str, str, str, list[int], float]) -> list[tuple[float, float, bool, int]]:
+    """(distance, reward, fell, stable cycles) of the kick ``ref`` on each seed (one process)."""
     ref, robot, task, seeds, noise = args
     kwargs = {"directions": (-30.0, 30.0), "distances": (3.0, 10.0)} if task == "multidir" else {}
     env = make_env(robot, task, **kwargs)
@@ -35,7 +36,7 @@ def _rows(args: tuple[str, str, str, list[int], float]) -> list[tuple[float, flo
     out = []
     for s in seeds:
         r = run_episode(env, kick, s)
-        out.append((r.distance, r.reward, r.fell))
+        out.append((r.distance, r.reward, r.fell, r.stable_cycles))
     env.close()
     return out
 
@@ -61,7 +62,7 @@ def main() -> None:
     jobs = [(args.kick, robot, task, seeds[i::args.processes], args.noise)
             for i in range(args.processes)]
     with mp.get_context("forkserver").Pool(args.processes) as pool:
-        rows = [r for part in pool.map(_rows, jobs) for r in part]
+        rows = [r for part in pool.map(kick_rows, jobs) for r in part]
     d = np.array([r[0] for r in rows])
     reward = np.array([r[1] for r in rows])
     fell = np.array([r[2] for r in rows])
