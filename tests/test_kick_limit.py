@@ -1,0 +1,40 @@
+"""The kick-limit benchmark's physics: ball launches and the leg's speed caps."""
+
+import numpy as np
+import pytest
+
+from benchmarks.kick_limit import Chain, ball_end, swing_peak
+from kicklab.robot import NAOTOE
+from kicklab.world import World
+
+
+@pytest.fixture(scope="module")
+def ball_world():
+    world = World(NAOTOE)
+    world.beam(-10.0, 0.0)
+    yield world
+    world.close()
+
+
+def test_launch_farther_when_faster_and_chipped(ball_world):
+    """A faster launch ends farther, and a 30-degree chip beats a ground ball of equal speed."""
+    ground4, ground6 = ball_end(ball_world, 4.0, 0.0), ball_end(ball_world, 6.0, 0.0)
+    chip6 = ball_end(ball_world, 6.0, 30.0)
+    assert ground6 > ground4 > 0.0
+    assert chip6 > ground6
+    assert ground6 == pytest.approx(0.677 * 6.0, rel=0.05)  # the fidelity table's roll-out
+
+
+def test_chain_cap_contains_leg_cap():
+    """The whole-chain speed cap (support leg moving too) is at least the leg-alone cap."""
+    chain = Chain()
+    leg, whole = chain.bounds(np.zeros(len(NAOTOE.joints)))
+    chain.close()
+    assert 0.0 < leg <= whole
+
+
+def test_swing_peak_under_speed_caps():
+    """Swinging the hanging leg at full effort moves the foot forward, under its caps."""
+    forward, anyway = swing_peak(seconds=0.3)
+    assert 1.0 < forward <= anyway
+    assert anyway < 20.0
