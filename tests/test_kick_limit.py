@@ -1,4 +1,4 @@
-"""The kick-limit benchmark's physics: ball launches and the leg's speed caps."""
+"""The kick-limit and held-out benchmarks: ball launches, the leg's speed caps, kick lookup."""
 
 import numpy as np
 import pytest
@@ -38,3 +38,12 @@ def test_swing_peak_under_speed_caps():
     forward, anyway = swing_peak(seconds=0.3)
     assert 1.0 < forward <= anyway
     assert anyway < 20.0
+
+
+def test_trained_kicks_reads_robot_and_task():
+    """The held-out benchmark takes robot and task from the kick itself, bundled or a file."""
+    from benchmarks.trained_kicks import kick_robot_task
+
+    assert kick_robot_task("keyframe") == ("naotoe", "straight")
+    assert kick_robot_task("keyframe-nao") == ("nao", "straight")
+    assert kick_robot_task("ppo") == ("naotoe", "straight")
