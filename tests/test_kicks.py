@@ -29,6 +29,23 @@ def test_bundled_keyframe_loads():
     assert sum(p.cycles for p in kick.phases) <= 18
 
 
+@pytest.mark.parametrize("name", sorted(bundled_kicks()))
+def test_every_bundled_kick_kicks(name):
+    """Every bundled kick loads for its own robot, has a record, and kicks in its own task."""
+    from kicklab.episodes import run_episode
+
+    kick = load_kick(name)
+    task = getattr(kick, "meta", {}).get("task") or "straight"
+    path = bundled_kicks()[name]
+    if path.suffix == ".kick":
+        assert path.with_name(path.name + ".md").exists()
+    env = make_env(kick.robot, task)
+    results = [run_episode(env, kick, seed) for seed in range(4)]
+    env.close()
+    assert all(np.isfinite(r.reward) for r in results)
+    assert max(r.distance for r in results) > 1.0
+
+
 def test_load_by_path(tmp_path):
     """A kick file loads from a path."""
     assert load_kick(str(_write(tmp_path, GOOD))).name == "k"
