@@ -1,4 +1,4 @@
-"""The kick-limit and held-out benchmarks: ball launches, the leg's speed caps, kick lookup."""
+"""The kick-limit, ball-flight and held-out benchmarks: launches, bounces, speed caps, lookup."""
 
 import numpy as np
 import pytest
@@ -47,3 +47,24 @@ def test_trained_kicks_reads_robot_and_task():
     assert kick_robot_task("keyframe") == ("naotoe", "straight")
     assert kick_robot_task("keyframe-nao") == ("nao", "straight")
     assert kick_robot_task("ppo") == ("naotoe", "straight")
+
+
+def test_fine_step_bounce_follows_restitution():
+    """At 8 substeps a ball dropped 0.15 m rebounds with restitution 0.8 and soon rests."""
+    from benchmarks.ball_flight import drop_test
+
+    apexes, settled = drop_test(8)
+    rest = 0.04027
+    e = np.sqrt((apexes[0] - rest) / (0.15 - rest))
+    assert e == pytest.approx(0.8, abs=0.03)
+    assert settled < 1.0
+
+
+def test_flying_a_rolling_ball_matches_roll_out():
+    """A ball flown alone from rest height at 1 substep ends 0.677 m per m/s (fidelity table)."""
+    from benchmarks.ball_flight import ball_world, fly
+
+    world = ball_world(1)
+    end = fly(world, np.array([0.0, 0.0, 0.04027]), np.array([3.0, 0.0, 0.0]), np.zeros(3), 400)
+    world.close()
+    assert end == pytest.approx(0.677 * 3.0, rel=0.02)

@@ -1,0 +1,123 @@
+"""How much the 20 ms physics step adds to a kicked ball's distance.
+
+    python -m benchmarks.ball_flight [KICK ...] [--episodes 100] [--first-seed 900000000]
+
+At one physics step per 20 ms cycle (kicklab's default, chosen for the robot) a
+bouncing ball sinks up to ~3 cm into the ground before its contact is found, and
+bounces back higher than restitution 0.8 allows; it settles only after seconds of
+bouncing, and flies (linear drag only) where it should roll.  Rolling balls are
+unaffected (the fidelity table), chipped ones are.  For each kick this plays seeded
+straight episodes, takes the ball's state (position, velocity, spin) the cycle its
+speed peaks after the trigger, and flies that ball alone (robot beamed away) for the
+rest of the 8 s at 1 and at 8 substeps: the 8-substep flight is the converged one,
+and the ratio says how much the step size inflates the kick's distance.  Also prints
+the drop test: a ball released 0.15 m up, its first bounce apexes and when it settles.
+"""
+
+from __future__ import annotations
+
+import argparse
+
+import numpy as np
+
+from kicklab.env import make_env
+from kicklab.episodes import run_episode
+from kicklab.kicks import load_kick
+from kicklab.robot import NAOTOE
+from kicklab.world import CYCLE, PhysicsSettings, World
+
+FIRST_SEED = 900_000_000
+SECONDS = 8.0
+SUBSTEPS = (1, 8)
+
+
+def kicked_balls(ref: str, seeds: list[int]) -> list[tuple[np.ndarray, np.ndarray, np.ndarray,
+                                                            int, float]]:
+    """(ball position relative to its start, velocity, spin at its peak speed, cycles since
+    the trigger, episode distance) per seeded episode of the kick ``ref``."""
+    kick = load_kick(ref)
+    env = make_env(kick.robot, "straight")
+    out = []
+    for seed in seeds:
+        best = {"speed": -1.0}
+
+        def hook(info, best=best) -> None:
+            pos, vel, spin = info.world.ball_state()
+            best.setdefault("origin", np.array([pos[0], pos[1], 0.0]))
+            if info.trigger_cycle is None:
+                return
+            if np.linalg.norm(vel) > best["speed"]:
+                best.update(speed=float(np.linalg.norm(vel)), state=(pos, vel, spin),
+                            after=info.cycle - info.trigger_cycle)
+
+        result = run_episode(env, kick, seed, on_cycle=hook)
+        pos, vel, spin = best["state"]
+        out.append((pos - best["origin"], vel, spin, best["after"], result.distance))
+    env.close()
+    return out
+
+
+def fly(world: World, pos: np.ndarray, vel: np.ndarray, spin: np.ndarray, cycles: int) -> float:
+    """Horizontal distance from the origin after flying this ball alone for ``cycles``."""
+    world.place_ball(float(pos[0]), float(pos[1]), float(pos[2]), tuple(vel), tuple(spin))
+    for _ in range(cycles):
+        world.cycle()
+    end, _, _ = world.ball_state()
+    return float(np.hypot(end[0], end[1]))
+
+
+def ball_world(substeps: int) -> World:
+    """A world whose robot stands far from the origin, for flying balls alone."""
+    world = World(NAOTOE, PhysicsSettings(substeps=substeps))
+    world.beam(-10.0, 0.0)
+    return world
+
+
+def drop_test(substeps: int, height: float = 0.15) -> tuple[list[float], float]:
+    """(first bounce apexes of a ball dropped from ``height``, m; seconds until it rests)."""
+    world = ball_world(substeps)
+    world.place_ball(0.0, 0.0, height)
+    rest = world.physics.ball.rest_height
+    z, settled = [], None
+    for i in range(int(SECONDS / CYCLE)):
+        world.cycle()
+        pos, vel, _ = world.ball_state()
+        z.append(float(pos[2]))
+        if settled is None and i > 5 and abs(vel[2]) < 0.01 and abs(pos[2] - rest) < 1e-3:
+            settled = (i + 1) * CYCLE
+    world.close()
+    apexes = [z[i] for i in range(1, len(z) - 1)
+              if z[i - 1] < z[i] >= z[i + 1] and z[i] > rest + 1e-3]
+    return apexes[:4], settled if settled is not None else float("nan")
+
+
+def main() -> None:
+    """Print the drop test and, per kick, the distance at 1 and 8 substeps of ball flight."""
+    ap = argparse.ArgumentParser(description=__doc__.split("\n")[0])
+    ap.add_argument("kicks", nargs="*", default=["ppo", "keyframe"])
+    ap.add_argument("--episodes", type=int, default=100)
+    ap.add_argument("--first-seed", type=int, default=FIRST_SEED)
+    args = ap.parse_args()
+    for ss in SUBSTEPS:
+        apexes, settled = drop_test(ss)
+        shown = ", ".join(f"{a:.3f}" for a in apexes)
+        print(f"drop from 0.15 m, {ss} substep(s): apexes {shown} m, rests after {settled:.2f} s")
+    worlds = {ss: ball_world(ss) for ss in SUBSTEPS}
+    seeds = list(range(args.first_seed, args.first_seed + args.episodes))
+    for ref in args.kicks:
+        rows = kicked_balls(ref, seeds)
+        dist = {ss: np.array([fly(worlds[ss], p, v, w, int(SECONDS / CYCLE) - after)
+                              for p, v, w, after, _ in rows]) for ss in SUBSTEPS}
+        episode = np.array([r[4] for r in rows])
+        ratio = dist[1].mean() / dist[8].mean()
+        print(f"{ref}: {len(rows)} kicks; episode distance {episode.mean():.2f} m; ball flown "
+              f"alone from its peak speed: {dist[1].mean():.2f} m at 1 substep, "
+              f"{dist[8].mean():.2f} m at 8; 1-substep inflation {100 * (ratio - 1):+.1f}% "
+              f"(per kick: median {100 * np.median(dist[1] / dist[8] - 1):+.1f}%, "
+              f"max {100 * np.max(dist[1] / dist[8] - 1):+.1f}%)")
+    for world in worlds.values():
+        world.close()
+
+
+if __name__ == "__main__":
+    main()
