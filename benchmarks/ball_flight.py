@@ -110,11 +110,12 @@ def main() -> None:
                               for p, v, w, after, _ in rows]) for ss in SUBSTEPS}
         episode = np.array([r[4] for r in rows])
         ratio = dist[1].mean() / dist[8].mean()
+        moved = dist[8] > 0.1  # per-kick ratios of kicks that moved the ball
         print(f"{ref}: {len(rows)} kicks; episode distance {episode.mean():.2f} m; ball flown "
               f"alone from its peak speed: {dist[1].mean():.2f} m at 1 substep, "
               f"{dist[8].mean():.2f} m at 8; 1-substep inflation {100 * (ratio - 1):+.1f}% "
-              f"(per kick: median {100 * np.median(dist[1] / dist[8] - 1):+.1f}%, "
-              f"max {100 * np.max(dist[1] / dist[8] - 1):+.1f}%)")
+              f"(per kick: median {100 * np.median(dist[1][moved] / dist[8][moved] - 1):+.1f}%, "
+              f"max {100 * np.max(dist[1][moved] / dist[8][moved] - 1):+.1f}%)")
     for world in worlds.values():
         world.close()
 
