@@ -1,21 +1,23 @@
 """What an 8 m kick needs from the foot, and what the NAOToe's leg can give.
 
-    python -m benchmarks.kick_limit [--target 8] [--kick ppo]
+    python -m benchmarks.kick_limit [--target 8] [--kick ppo] [--substeps 8]
 
 Part 1, the ball: launches kicklab's ball (SimSpark's drag, bounce and rolling
-friction, no spin) from its rest position at each speed and elevation, and prints
-where it is 8 s later, and the slowest launch that reaches ``--target`` metres at
-each elevation.  Part 2, the leg: holds the torso fixed in the air (so balance
-costs nothing), winds the right leg back to its joint limits and swings it forward
-with every pitch joint at full effort (10 N*m, capped at 6.1395 rad/s, no latency),
-and records the fastest forward speed of any corner of the foot and toe boxes.  A
-ball much lighter than the foot leaves at most about (1 + e) times the foot's
-speed, e = 0.8 (SimSpark's bounce).  Part 3, the kinematic caps: from the Jacobians
-at the poses the kick ``--kick`` passes through in its 18 learning cycles, the fastest
-forward speed any foot corner could have with every joint at its speed cap (torques
-ignored): the right leg alone on a fixed torso, and the whole chain from a fixed
-left foot (the support leg moving the torso too).  Together: whether the motor
-limits allow the target at all, and how far the kicks found so far are from it.
+friction, no spin) from its rest position at each speed and elevation, at 8 physics
+substeps (``--substeps``; at 1 a bouncing ball bounces too long, see
+``ball_flight``), and prints where it is 8 s later, and the slowest launch that
+reaches ``--target`` metres at each elevation.  Part 2, the leg: holds the torso
+fixed in the air (so balance costs nothing), winds the right leg back to its joint
+limits and swings it forward with every pitch joint at full effort (10 N*m, capped
+at 6.1395 rad/s, no latency), and records the fastest forward speed of any corner
+of the foot and toe boxes.  A ball much lighter than the foot leaves at most about
+(1 + e) times the foot's speed, e = 0.8 (SimSpark's bounce).  Part 3, the kinematic
+caps: from the Jacobians at the poses the kick ``--kick`` passes through in its 18
+learning cycles, the fastest forward speed any foot corner could have with every
+joint at its speed cap (torques ignored): the right leg alone on a fixed torso, and
+the whole chain from a fixed left foot (the support leg moving the torso too).
+Together: whether the motor limits allow the target at all, and how far the kicks
+found so far are from it.
 """
 
 from __future__ import annotations
@@ -32,7 +34,7 @@ from kicklab.episodes import run_episode
 from kicklab.kicks import load_kick
 from kicklab.paths import urdf_path
 from kicklab.robot import NAOTOE
-from kicklab.world import World
+from kicklab.world import PhysicsSettings, World
 
 SPEEDS = (4.0, 5.0, 6.0, 7.0, 8.0, 10.0, 12.0)
 ELEVATIONS = (0.0, 10.0, 20.0, 30.0, 45.0)
@@ -201,10 +203,13 @@ def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.split("\n")[0])
     ap.add_argument("--target", type=float, default=8.0)
     ap.add_argument("--kick", default="ppo", help="kick whose poses part 3 uses")
+    ap.add_argument("--substeps", type=int, default=8,
+                    help="physics substeps for the ball's flights (1 bounces too long)")
     args = ap.parse_args()
-    world = World(NAOTOE)
+    world = World(NAOTOE, PhysicsSettings(substeps=args.substeps))
     world.beam(-10.0, 0.0)
-    print(f"ball distance after {SECONDS:g} s (m), launch speed (rows) x elevation (columns)")
+    print(f"ball distance after {SECONDS:g} s (m) at {args.substeps} substep(s), "
+          "launch speed (rows) x elevation (columns)")
     print("  v m/s | " + " | ".join(f"{e:4.0f} deg" for e in ELEVATIONS))
     for v in SPEEDS:
         print(f"  {v:5.1f} | " + " | ".join(f"{ball_end(world, v, e):8.2f}" for e in ELEVATIONS))
