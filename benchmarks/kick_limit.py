@@ -29,30 +29,27 @@ import numpy as np
 import pybullet
 from pybullet_utils.bullet_client import BulletClient
 
+from benchmarks.ball_flight import SECONDS, ball_world, fly
 from kicklab.env import make_env
 from kicklab.episodes import run_episode
 from kicklab.kicks import load_kick
 from kicklab.paths import urdf_path
-from kicklab.robot import NAOTOE
-from kicklab.world import PhysicsSettings, World
+from kicklab.robot import MAX_SPEED, MAX_TORQUE, NAOTOE
+from kicklab.world import CYCLE, World
 
 SPEEDS = (4.0, 5.0, 6.0, 7.0, 8.0, 10.0, 12.0)
 ELEVATIONS = (0.0, 10.0, 20.0, 30.0, 45.0)
-SECONDS = 8.0
 RESTITUTION = 0.8
 SWING_JOINTS = ("rle3", "rle4", "rle5", "rle7")  #: right hip pitch, knee, ankle pitch, toe
-MAX_SPEED = 6.1395  #: rad/s, every hinge
 FORWARD = np.array([0.0, 1.0, 0.0])  #: the robot's forward in its torso frame (body +y)
 
 
 def ball_end(world: World, speed: float, elevation_deg: float) -> float:
     """Distance (m) of the ball from its start 8 s after a launch at this speed and angle."""
     e = np.radians(elevation_deg)
-    world.place_ball(0.0, 0.0, velocity=(speed * np.cos(e), 0.0, speed * np.sin(e)))
-    for _ in range(int(SECONDS / 0.02)):
-        world.cycle()
-    pos, _, _ = world.ball_state()
-    return float(np.hypot(pos[0], pos[1]))
+    start = np.array([0.0, 0.0, world.physics.ball.rest_height])
+    velocity = np.array([speed * np.cos(e), 0.0, speed * np.sin(e)])
+    return fly(world, start, velocity, np.zeros(3), int(SECONDS / CYCLE))
 
 
 def slowest_launch(world: World, elevation_deg: float, target: float) -> float:
@@ -91,11 +88,11 @@ def forward_signs(world: World, forward: np.ndarray) -> dict[str, float]:
     link = world.link_index["rtoe"]
     for name in SWING_JOINTS:
         jid = world.joint_ids[[j.effector for j in world.spec.joints].index(name)]
-        angles = {i: c.getJointState(world.robot, i)[0] for i in world.joint_ids}
+        angle = c.getJointState(world.robot, jid)[0]
         before = np.array(c.getLinkState(world.robot, link)[4])
-        c.resetJointState(world.robot, jid, angles[jid] + 0.01)
+        c.resetJointState(world.robot, jid, angle + 0.01)
         after = np.array(c.getLinkState(world.robot, link)[4])
-        c.resetJointState(world.robot, jid, angles[jid])
+        c.resetJointState(world.robot, jid, angle)
         signs[name] = 1.0 if (after - before) @ forward > 0 else -1.0
     return signs
 
@@ -126,7 +123,7 @@ def swing_peak(seconds: float = 0.5, step: float = 0.001) -> tuple[float, float]
     for _ in range(int(seconds / step)):
         world.client.setJointMotorControlArray(world.robot, ids, pybullet.VELOCITY_CONTROL,
                                                targetVelocities=velocities,
-                                               forces=[10.0] * len(ids))
+                                               forces=[MAX_TORQUE] * len(ids))
         world.client.stepSimulation()
         for link, local in points:
             v = point_velocity(world, link, local)
@@ -206,8 +203,7 @@ def main() -> None:
     ap.add_argument("--substeps", type=int, default=8,
                     help="physics substeps for the ball's flights (1 bounces too long)")
     args = ap.parse_args()
-    world = World(NAOTOE, PhysicsSettings(substeps=args.substeps))
-    world.beam(-10.0, 0.0)
+    world = ball_world(args.substeps)
     print(f"ball distance after {SECONDS:g} s (m) at {args.substeps} substep(s), "
           "launch speed (rows) x elevation (columns)")
     print("  v m/s | " + " | ".join(f"{e:4.0f} deg" for e in ELEVATIONS))

@@ -3,23 +3,23 @@
 import numpy as np
 import pytest
 
+from benchmarks.ball_flight import ball_world
 from benchmarks.kick_limit import Chain, ball_end, swing_peak
 from kicklab.robot import NAOTOE
-from kicklab.world import World
 
 
 @pytest.fixture(scope="module")
-def ball_world():
-    world = World(NAOTOE)
-    world.beam(-10.0, 0.0)
+def one_step_world():
+    world = ball_world(1)
     yield world
     world.close()
 
 
-def test_launch_farther_when_faster_and_chipped(ball_world):
+def test_launch_farther_when_faster_and_chipped(one_step_world):
     """A faster launch ends farther, and a 30-degree chip beats a ground ball of equal speed."""
-    ground4, ground6 = ball_end(ball_world, 4.0, 0.0), ball_end(ball_world, 6.0, 0.0)
-    chip6 = ball_end(ball_world, 6.0, 30.0)
+    world = one_step_world
+    ground4, ground6 = ball_end(world, 4.0, 0.0), ball_end(world, 6.0, 0.0)
+    chip6 = ball_end(world, 6.0, 30.0)
     assert ground6 > ground4 > 0.0
     assert chip6 > ground6
     assert ground6 == pytest.approx(0.677 * 6.0, rel=0.05)  # the fidelity table's roll-out
@@ -62,7 +62,7 @@ def test_fine_step_bounce_follows_restitution():
 
 def test_flying_a_rolling_ball_matches_roll_out():
     """A ball flown alone from rest height at 1 substep ends 0.677 m per m/s (fidelity table)."""
-    from benchmarks.ball_flight import ball_world, fly
+    from benchmarks.ball_flight import fly
 
     world = ball_world(1)
     end = fly(world, np.array([0.0, 0.0, 0.04027]), np.array([3.0, 0.0, 0.0]), np.zeros(3), 400)
