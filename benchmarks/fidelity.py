@@ -11,13 +11,14 @@ measurement).  The measurement functions are reused by
 from __future__ import annotations
 
 import argparse
+import math
 import sys
 from dataclasses import dataclass
 
 import numpy as np
 
 from kicklab.robot import MAX_SPEED, get_robot
-from kicklab.world import CYCLE, PhysicsSettings, World
+from kicklab.world import CYCLE, GRAVITY, PhysicsSettings, World
 
 #: SimSpark roll-out: distance along x (m) after 1, 2, 4, 8 s for each v0 (m/s).
 ROLL_TIMES = (1, 2, 4, 8)
@@ -78,18 +79,35 @@ def ball_rest_height(world: World, cycles: int = 100) -> float:
 def ball_bounce(world: World, impact_speed: float) -> float:
     """Rebound speed / impact speed of a ball meeting the ground at ``impact_speed`` (m/s).
 
-    The ball starts 1 mm above its rest height moving straight down, so the
-    contact comes in the first step; the result is the fastest upward speed in
-    the next 4 cycles divided by the impact speed (0 = no bounce).
+    The ball starts 1 mm above its rest height moving straight down, so it lands
+    in the first step.  The rebound speed is the ball's speed at ground level
+    after that step, ``sqrt(vz**2 + 2 g (z - rest))`` from its height and
+    vertical speed (a free flight conserves it), so the gravity of the rest of
+    the step does not count as lost bounce; 0 = no bounce.
     """
     x0, y0 = BALL_LANE
     spec = world.physics.ball
-    world.place_ball(x0, y0, spec.rest_height + 0.001, velocity=(0.0, 0.0, -impact_speed))
-    up = 0.0
-    for _ in range(4):
+    start = spec.rest_height + 0.001
+    world.place_ball(x0, y0, start, velocity=(0.0, 0.0, -impact_speed))
+    world.cycle()
+    pos, vel, _ = world.ball_state()
+    if vel[2] <= 0.0:
+        return 0.0
+    impact = math.sqrt(impact_speed ** 2 + 2 * GRAVITY * 0.001)
+    return math.sqrt(vel[2] ** 2 + 2 * GRAVITY * max(0.0, pos[2] - spec.rest_height)) / impact
+
+
+def ball_drop_rest_time(world: World, height: float = 0.15, seconds: float = 8.0) -> float:
+    """Seconds until a ball dropped from ``height`` (centre, m) lies still on the ground."""
+    x0, y0 = BALL_LANE
+    rest = world.physics.ball.rest_height
+    world.place_ball(x0, y0, height)
+    for i in range(int(seconds / CYCLE)):
         world.cycle()
-        up = max(up, float(world.ball_state()[1][2]))
-    return up / impact_speed
+        pos, vel, _ = world.ball_state()
+        if i > 5 and abs(vel[2]) < 0.01 and abs(pos[2] - rest) < 1e-3:
+            return (i + 1) * CYCLE
+    return math.inf
 
 
 # --- robot ----------------------------------------------------------------------
@@ -205,9 +223,12 @@ def measure(substeps: int = 1) -> list[Row]:
         z = ball_rest_height(world)
         rows.append(Row("ball rest centre height (m)", z, SIMSPARK_BALL_REST_Z,
                         _abs(0.0002)(z, SIMSPARK_BALL_REST_Z), "{:.5f}", "±0.2 mm"))
-        for v in (3.0, 1.5, 0.5):
-            rows.append(Row(f"ball bounce ratio, impact {v} m/s (rsg: 0.8 above 0.8)",
-                            ball_bounce(world, v), None, None, "{:.3f}", "info"))
+        for v, ref in ((3.0, 0.8), (1.5, 0.8), (0.5, 0.0)):
+            got = ball_bounce(world, v)
+            rows.append(Row(f"ball bounce ratio, impact {v} m/s (ball.rsg value, not measured)",
+                            got, ref, _abs(0.02)(got, ref), "{:.3f}", "±0.02"))
+        rows.append(Row("ball dropped from 0.15 m: at rest after (s)", ball_drop_rest_time(world),
+                        None, None, "{:.2f}", "info"))
     finally:
         world.close()
     world = make_world(substeps)  # a fresh robot for every robot measurement

@@ -1,9 +1,10 @@
 """SimSpark's ball in PyBullet: body, contacts, drag and the roll-out law.
 
 The ball touches its own ground plane (collision group ``GROUND_BALL``): Bullet
-multiplies restitutions, so one plane could not give ball-ground 0.8,
-ball-foot 0.8 and foot-ground 0 at once; two coincident planes filtered by
-collision group can.  Drag (SimSpark's DragController) is applied as a force
+multiplies restitutions, so one plane could not give the ball-ground contact
+its own behaviour, ball-foot 0.8 and foot-ground 0 at once; two coincident
+planes filtered by collision group can.  Bullet's ball-ground contact is
+inelastic, and ``BallStep`` solves a landing ball's bounce in closed form.  Drag (SimSpark's DragController) is applied as a force
 and torque before every physics step.
 
 Calibration (``shared/specs/simspark-measured.md``): with the defaults below
@@ -72,11 +73,15 @@ class BallSpec:
       rolling faster than 4.2 m/s exceeds (8 m/s is 190 rad/s).
     * Drag is SimSpark's (linear 0.01, angular 5e-5) applied as an external
       force and torque before each physics step, not Bullet's damping.
-    * Bounces: restitution 0.8 above 0.8 m/s as in SimSpark (``kicklab.world``
-      passes ``bounce_velocity`` as Bullet's restitution threshold).  Bullet
-      tests that threshold, and scales by 0.8, the approach speed *after* this
-      step's gravity, i.e. ``g * dt`` (0.196 m/s at one substep) faster than
-      ODE does; see ``bullet_bounce_threshold``.
+    * Bounces on the ground: restitution 0.8 above 0.8 m/s as in SimSpark,
+      solved in closed form by ``BallStep`` (``solve_landing``), not by Bullet,
+      whose 20 ms step bounced the ball back too high (see ``BallStep``).
+      SimSpark's soft ball-ground contact (CFM 0.05) may reach a little less
+      than 0.8 within its step; no SimSpark bounce was measured.
+    * Bounces on the robot: Bullet's restitution 0.8 (ball 0.8 x robot 1.0)
+      above ``bullet_bounce_threshold``.  Bullet tests that threshold, and
+      scales by 0.8, the approach speed *after* this step's gravity, i.e.
+      ``g * dt`` (0.196 m/s at one substep) faster than ODE does.
     """
 
     radius: float = 0.042
@@ -123,7 +128,8 @@ def add_ball_ground(client, spec: BallSpec, plane_shape: int) -> int:
     ground = client.createMultiBody(0, plane_shape, -1,
                                     basePosition=[0, 0, -spec.ground_offset])
     client.setCollisionFilterGroupMask(ground, -1, GROUND_BALL, BALL)
-    client.changeDynamics(ground, -1, lateralFriction=1.0, restitution=1.0)
+    # Inelastic in Bullet: ``BallStep`` solves the bounces of a landing ball itself.
+    client.changeDynamics(ground, -1, lateralFriction=1.0, restitution=0.0)
     if spec.soft_contact:
         k_ground = _series(spec.ground_stiffness, spec.robot_stiffness)
         client.changeDynamics(ground, -1, contactStiffness=k_ground, contactDamping=0.0)
@@ -157,37 +163,135 @@ def apply_ball_drag(client, ball: int, spec: BallSpec) -> None:
                                pybullet.WORLD_FRAME)
 
 
-#: Below this speed (m/s, and rad/s of spin) the ball is at rest and ``BallDrag`` skips its
-#: force: the drag there is under 1e-8 N, against 0.26 N of weight, and would move
+#: Below this speed (m/s, and rad/s of spin) the ball is at rest and ``BallStep`` skips its
+#: drag: the drag there is under 1e-8 N, against 0.26 N of weight, and would move
 #: the ball less than 10 um in 8 s.  A resting ball reads about 1e-8 m/s (1 substep).
 DRAG_REST_SPEED = 1e-6
+#: A ball higher than this above its rest height (m), or falling faster (m/s), is in the
+#: air: ``BallStep`` then checks each step whether it meets the ground.
+AIRBORNE_HEIGHT = 5e-4
+AIRBORNE_FALL_SPEED = 0.1
 
 
-class BallDrag:
-    """``apply_ball_drag`` for one ball, with its client calls bound once.
+@dataclass(frozen=True)
+class Landing:
+    """A free ball meeting the ground within one physics step, solved in closed form."""
 
-    Skips the force and torque while the ball is at rest (``DRAG_REST_SPEED``),
-    which is most of a kick episode; then it costs one velocity read per step.
+    impact_speed: float  #: downward speed at the moment of contact, m/s
+    impact_time: float  #: seconds into the step
+    position: tuple[float, float, float]  #: at the end of the step
+    velocity: tuple[float, float, float]
+    spin: tuple[float, float, float]
+
+
+def solve_landing(pos, vel, spin, step: float, spec: BallSpec) -> Landing | None:
+    """Where a free ball that meets the ground during this step is at its end, or None.
+
+    The flight is ballistic within the step (drag changes the speed by < 1 %
+    per 20 ms and is left out).  Contact comes when the centre reaches
+    ``rest_height``, at the speed ``sqrt(vz**2 + 2 g h)``.  SimSpark's contact
+    then (mu = infinity) stops the contact point's slip: the ball leaves
+    rolling, with ``rolling_velocity`` and the matching spin.  Above
+    ``bounce_velocity`` the vertical speed turns into ``restitution`` times the
+    impact speed and the ball flies on for the rest of the step; slower impacts
+    end on the ground.
+    """
+    (x, y, z), (vx, vy, vz) = pos, vel
+    h = z - spec.rest_height
+    if z + vz * step - 0.5 * _GRAVITY * step * step > spec.rest_height:
+        return None
+    v_impact = math.sqrt(max(0.0, vz * vz + 2.0 * _GRAVITY * max(h, 0.0)))
+    t_hit = min(step, max(0.0, (vz + v_impact) / _GRAVITY))
+    rest = step - t_hit
+    rx, ry = rolling_velocity(vel, spin, spec.radius)
+    x_end, y_end = x + vx * t_hit + rx * rest, y + vy * t_hit + ry * rest
+    if v_impact > spec.bounce_velocity:
+        up = spec.restitution * v_impact
+        z_end, vz_end = spec.rest_height + up * rest - 0.5 * _GRAVITY * rest * rest, up - _GRAVITY * rest
+    else:
+        z_end, vz_end = spec.rest_height, 0.0
+    wz = float(spin[2])
+    return Landing(v_impact, t_hit, (x_end, y_end, z_end), (float(rx), float(ry), vz_end),
+                   (float(-ry / spec.radius), float(rx / spec.radius), wz))
+
+
+def free_flight(pos, vel, spin, step: float, spec: BallSpec) -> tuple[list, list, list]:
+    """Position, velocity and spin after one step of free flight, as Bullet integrates it.
+
+    Semi-implicit Euler (ODE's too): the velocity takes this step's gravity and
+    drag (computed from the velocity before it), then the position moves by it.
+    """
+    k_lin, k_ang = spec.linear_drag / spec.mass, spec.angular_drag / spec.inertia
+    v = [vel[0] * (1 - k_lin * step), vel[1] * (1 - k_lin * step),
+         vel[2] * (1 - k_lin * step) - _GRAVITY * step]
+    p = [pos[i] + v[i] * step for i in range(3)]
+    return p, v, [w * (1 - k_ang * step) for w in spin]
+
+
+class BallStep:
+    """The ball's part of every physics step: SimSpark's drag, and its landings.
+
+    ``before()`` (call before each physics step) applies drag and, for a ball in
+    the air, remembers its state; ``after()`` then replaces Bullet's handling of
+    a landing with ``solve_landing`` unless the ball touched anything but its
+    ground in that step.  Bullet's own ball-ground contact is inelastic
+    (``add_ball_ground``): at one step per 20 ms Bullet finds a falling ball's
+    contact up to ~3 cm deep, applies restitution to the speed after the whole
+    step's gravity and pushes the ball back out, so its bounces came back with
+    restitution ~0.9-0.95 and a dropped ball hopped for 3 s (0.5 s at 8
+    substeps); chipped kicks ended up to 10 % too far.  The closed form is exact
+    at any step.  At rest the step costs one velocity read.
     """
 
-    def __init__(self, client, ball: int, spec: BallSpec) -> None:
-        self.ball = ball
+    def __init__(self, client, ball: int, ground: int, spec: BallSpec, step: float) -> None:
+        self.ball, self.ground, self.spec, self.step = ball, ground, spec, step
         self.linear, self.angular = spec.linear_drag, spec.angular_drag
         self._rest2 = DRAG_REST_SPEED ** 2
+        self._air_z = spec.rest_height + AIRBORNE_HEIGHT
+        self._client = client
         self._velocity = client.getBaseVelocity
         self._pose = client.getBasePositionAndOrientation
         self._force = client.applyExternalForce
         self._torque = client.applyExternalTorque
+        self._falling: tuple | None = None
+        self.landings = 0  #: landings solved so far
 
-    def apply(self) -> None:
-        """Apply this step's drag (call before every physics step)."""
+    def before(self) -> None:
+        """Apply this step's drag; note the state of a ball in the air."""
+        self._falling = None
         (vx, vy, vz), (wx, wy, wz) = self._velocity(self.ball)
         if vx * vx + vy * vy + vz * vz < self._rest2 and wx * wx + wy * wy + wz * wz < self._rest2:
             return
+        pos, quat = self._pose(self.ball)
         lin, ang = self.linear, self.angular
-        self._force(self.ball, -1, [-lin * vx, -lin * vy, -lin * vz],
-                    self._pose(self.ball)[0], pybullet.WORLD_FRAME)
+        self._force(self.ball, -1, [-lin * vx, -lin * vy, -lin * vz], pos, pybullet.WORLD_FRAME)
         self._torque(self.ball, -1, [-ang * wx, -ang * wy, -ang * wz], pybullet.WORLD_FRAME)
+        if pos[2] > self._air_z or vz < -AIRBORNE_FALL_SPEED:
+            self._falling = (pos, quat, (vx, vy, vz), (wx, wy, wz))
+
+    def after(self) -> None:
+        """Redo a step in which a ball in the air met only its ground (``solve_landing``).
+
+        A ball near the ground, not yet landing, may also have met it: Bullet's
+        speculative contact slows a ball that would land in the next step.
+        That step is redone as free flight (``free_flight``).
+        """
+        if self._falling is None:
+            return
+        pos, quat, vel, spin = self._falling
+        landing = solve_landing(pos, vel, spin, self.step, self.spec)
+        contacts = self._client.getContactPoints(bodyA=self.ball)
+        if any(c[2] != self.ground and c[8] <= 1e-4 for c in contacts):
+            return
+        if landing is not None:
+            new_pos, new_vel, new_spin = landing.position, landing.velocity, landing.spin
+            self.landings += 1
+        elif contacts:
+            new_pos, new_vel, new_spin = free_flight(pos, vel, spin, self.step, self.spec)
+        else:
+            return
+        self._client.resetBasePositionAndOrientation(self.ball, new_pos, quat)
+        self._client.resetBaseVelocity(self.ball, new_vel, new_spin)
 
 
 def bullet_bounce_threshold(spec: BallSpec, step: float) -> float:

@@ -15,7 +15,7 @@ import pybullet
 from pybullet_utils.bullet_client import BulletClient
 
 from kicklab.ball import (
-    BallDrag,
+    BallStep,
     BallSpec,
     add_ball,
     add_ball_ground,
@@ -86,7 +86,8 @@ class World:
         self.motors = HingeMotors(spec, self.physics.command_delay)
         self.sensors = SensorReader(self)
         self.time_cycles = 0
-        self._drag = BallDrag(self.client, self.ball, self.physics.ball)
+        self._ball_step = BallStep(self.client, self.ball, self.ball_ground, self.physics.ball,
+                                   CYCLE / self.physics.substeps)
         self._set_motors = self.client.setJointMotorControlArray
         self._step = self.client.stepSimulation
 
@@ -189,8 +190,9 @@ class World:
         self._set_motors(self.robot, self.joint_ids, pybullet.VELOCITY_CONTROL,
                          targetVelocities=velocities.tolist(), forces=self.motors.forces)
         for _ in range(self.physics.substeps):
-            self._drag.apply()
+            self._ball_step.before()
             self._step()
+            self._ball_step.after()
         self.time_cycles += 1
         return self.sensors.read()
 

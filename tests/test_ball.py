@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import importlib.util
+import math
 import sys
 from pathlib import Path
 
@@ -15,6 +16,7 @@ from kicklab.ball import (
     predict_rest_offset,
     roll_time_constant,
     rolling_velocity,
+    solve_landing,
 )
 from kicklab.world import CYCLE
 
@@ -87,8 +89,33 @@ def test_not_rolling_when_airborne_or_sliding():
 
 
 def test_bounces_above_threshold(world):
-    """A ball hitting the ground at 3 m/s bounces back with 0.7-0.95 of its speed."""
-    assert 0.7 < fidelity.ball_bounce(world, 3.0) < 0.95
+    """A ball hitting the ground at 3 m/s or 1.5 m/s bounces back with 0.8 of its speed."""
+    assert fidelity.ball_bounce(world, 3.0) == pytest.approx(0.8, abs=0.01)
+    assert fidelity.ball_bounce(world, 1.5) == pytest.approx(0.8, abs=0.01)
+
+
+def test_landing_conserves_the_rebound():
+    """solve_landing: rebound 0.8 x the impact speed, the ball above ground and rolling after."""
+    spec = BallSpec()
+    z0 = spec.rest_height + 0.01
+    landing = solve_landing((0.0, 0.0, z0), (1.0, 0.0, -2.0), (0.0, 0.0, 0.0), 0.02, spec)
+    v_in = math.sqrt(2.0 ** 2 + 2 * 9.81 * 0.01)
+    assert landing.impact_speed == pytest.approx(v_in)
+    rest = 0.02 - landing.impact_time
+    assert landing.velocity[2] + 9.81 * rest == pytest.approx(0.8 * v_in)
+    assert landing.position[2] > spec.rest_height
+    r = spec.radius
+    slip = landing.velocity[0] - r * landing.spin[1]
+    assert abs(slip) < 1e-12 and landing.velocity[0] == pytest.approx(1.0 / 1.4)
+
+
+def test_slow_landing_stays_down_and_high_ball_flies_on():
+    """solve_landing: a 0.5 m/s landing ends on the ground; a ball 10 cm up does not land."""
+    spec = BallSpec()
+    slow = solve_landing((0.0, 0.0, spec.rest_height + 0.001), (0.0, 0.0, -0.5), (0, 0, 0),
+                         0.02, spec)
+    assert slow.position[2] == spec.rest_height and slow.velocity[2] == 0.0
+    assert solve_landing((0.0, 0.0, 0.14), (0.0, 0.0, -1.0), (0, 0, 0), 0.02, spec) is None
 
 
 def test_no_bounce_below_threshold(world):

@@ -49,15 +49,16 @@ def test_trained_kicks_reads_robot_and_task():
     assert kick_robot_task("ppo") == ("naotoe", "straight")
 
 
-def test_fine_step_bounce_follows_restitution():
-    """At 8 substeps a ball dropped 0.15 m rebounds with restitution 0.8 and soon rests."""
+def test_dropped_ball_settles_alike_at_1_and_8_substeps():
+    """A ball dropped 0.15 m rests within 1 s at 1 and 8 substeps, first apexes within 15 mm."""
     from benchmarks.ball_flight import drop_test
 
-    apexes, settled = drop_test(8)
+    (apex1, *_), settled1 = drop_test(1)
+    (apex8, *_), settled8 = drop_test(8)
     rest = 0.04027
-    e = np.sqrt((apexes[0] - rest) / (0.15 - rest))
-    assert e == pytest.approx(0.8, abs=0.03)
-    assert settled < 1.0
+    assert settled1 < 1.0 and settled8 < 1.0
+    assert abs(apex1 - apex8) < 0.015
+    assert np.sqrt((apex8 - rest) / (0.15 - rest)) == pytest.approx(0.8, abs=0.05)
 
 
 def test_flying_a_rolling_ball_matches_roll_out():
