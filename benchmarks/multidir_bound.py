@@ -9,8 +9,10 @@ but only k < d0 far earns 100 k/d0.  This script kicks the straight kick KICK
 every one of those kicks exactly at a desired direction and distance drawn from the
 evaluation band (-30..30 deg, 3..10 m), shortening it at will but never lengthening
 it: the best mean reward a multi-directional kick with these distances could reach,
-if turning the kick cost nothing.  It also prints the distance a kick would need to
-reach every time for the mean reward to be 75 (the issue's target).
+if turning the kick cost nothing.  It also prints what the same kicks score as they
+are, i.e. kicked straight whatever is asked (``as_kicked_reward``: the floor a
+multi-directional kick should beat), and the distance a kick would need to reach
+every time for the mean reward to be 75 (the issue's target).
 """
 
 from __future__ import annotations
@@ -25,6 +27,7 @@ from kicklab.rewards import MULTIDIR_WEIGHTS, fall_term
 
 FIRST_SEED = 900_000_000
 DISTANCES = (3.0, 10.0)
+DIRECTIONS = (-30.0, 30.0)
 TARGET = 75.0
 
 
@@ -36,6 +39,21 @@ def oracle_reward(distance: np.ndarray, stable: np.ndarray, fell: np.ndarray,
     """
     reach = np.minimum(distance[:, None], desired[None, :]) / desired[None, :]
     accuracy = np.where(fell[:, None], 0.0, reach)
+    fall = np.array([fall_term(int(s)) for s in stable])[:, None]
+    reward = MULTIDIR_WEIGHTS["accuracy"] * accuracy + MULTIDIR_WEIGHTS["fall"] * fall
+    return float(reward.mean())
+
+
+def as_kicked_reward(ends: np.ndarray, stable: np.ndarray, fell: np.ndarray,
+                     directions_deg: np.ndarray, desired: np.ndarray) -> float:
+    """Mean reward of the kicks as they went (ball ends ``ends``, n x 2) against every desired
+    (direction, distance) pair of the grid; a fall gets only its fall term."""
+    th = np.radians(directions_deg)
+    tx = (desired[None, :] * np.cos(th[:, None])).ravel()
+    ty = (desired[None, :] * np.sin(th[:, None])).ravel()
+    d0 = np.broadcast_to(desired[None, :], (len(th), len(desired))).ravel()
+    miss = np.hypot(ends[:, 0:1] - tx[None, :], ends[:, 1:2] - ty[None, :])
+    accuracy = np.where(fell[:, None], 0.0, (d0[None, :] - miss) / d0[None, :])
     fall = np.array([fall_term(int(s)) for s in stable])[:, None]
     reward = MULTIDIR_WEIGHTS["accuracy"] * accuracy + MULTIDIR_WEIGHTS["fall"] * fall
     return float(reward.mean())
@@ -71,10 +89,15 @@ def main() -> None:
     fell = np.array([r[2] for r in rows], dtype=bool)
     desired = np.linspace(*DISTANCES, 71)
     bound = oracle_reward(distance, stable, fell, desired)
+    ends = np.array([[r[4], r[5]] for r in rows])
+    as_kicked = as_kicked_reward(ends, stable, fell, np.linspace(*DIRECTIONS, 13),
+                                 np.linspace(*DISTANCES, 15))
     print(f"straight kick {args.kick}: {len(rows)} kicks, mean {distance.mean():.2f} m, "
           f"falls {100 * fell.mean():.1f}%")
     print(f"  oracle multidir reward (aimed exactly, {DISTANCES[0]:g}..{DISTANCES[1]:g} m): "
           f"{bound:.1f}")
+    print(f"  the same kicks as they went, scored against {DIRECTIONS[0]:g}..{DIRECTIONS[1]:g}"
+          f" deg x {DISTANCES[0]:g}..{DISTANCES[1]:g} m targets: {as_kicked:.1f}")
     print(f"  a kick must reach {needed_distance():.2f} m every time for a mean reward of "
           f"{TARGET:g}")
     print(f"  the paper's ~8.5 m straight kick would allow "

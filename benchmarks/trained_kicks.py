@@ -25,8 +25,10 @@ from kicklab.kicks import NoisyKick, load_kick
 FIRST_SEED = 900_000_000
 
 
-def kick_rows(args: tuple[str, str, str, list[int], float]) -> list[tuple[float, float, bool, int]]:
-    """(distance, reward, fell, stable cycles) of the kick ``ref`` on each seed (one process)."""
+def kick_rows(args: tuple[str, str, str, list[int], float]
+              ) -> list[tuple[float, float, bool, int, float, float]]:
+    """(distance, reward, fell, stable cycles, ball end x, y in the kick frame) of the kick
+    ``ref`` on each seed (one process)."""
     ref, robot, task, seeds, noise = args
     kwargs = {"directions": (-30.0, 30.0), "distances": (3.0, 10.0)} if task == "multidir" else {}
     env = make_env(robot, task, **kwargs)
@@ -36,7 +38,8 @@ def kick_rows(args: tuple[str, str, str, list[int], float]) -> list[tuple[float,
     out = []
     for s in seeds:
         r = run_episode(env, kick, s)
-        out.append((r.distance, r.reward, r.fell, r.stable_cycles))
+        out.append((r.distance, r.reward, r.fell, r.stable_cycles,
+                    float(r.ball_end[0]), float(r.ball_end[1])))
     env.close()
     return out
 

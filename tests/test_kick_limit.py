@@ -69,3 +69,15 @@ def test_flying_a_rolling_ball_matches_roll_out():
     end = fly(world, np.array([0.0, 0.0, 0.04027]), np.array([3.0, 0.0, 0.0]), np.zeros(3), 400)
     world.close()
     assert end == pytest.approx(0.677 * 3.0, rel=0.02)
+
+
+def test_best_split_never_loses_to_either_kick():
+    """keyframe_reach's two-kick split scores at least as well as either kick alone."""
+    from benchmarks.keyframe_reach import best_split
+
+    rng = np.random.default_rng(5)
+    x = rng.uniform(-0.28, -0.15, 60)
+    near, far = x > -0.24, x < -0.20
+    t, n = best_split(x, near, far)
+    assert n >= max(near.sum(), far.sum())
+    assert n == int(np.where(x < t, far, near).sum())

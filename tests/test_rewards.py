@@ -47,3 +47,19 @@ def test_multidir_oracle_bound():
     assert fallen == pytest.approx(-12.5)
     assert short == pytest.approx(100.0 * np.mean(3.0 / desired))
     assert needed_distance() == pytest.approx(4.70, abs=0.01)
+
+
+def test_as_kicked_score_matches_the_reward_and_never_beats_the_oracle():
+    """A kick landing on the one target scores 100 there; as kicked never beats the oracle."""
+    from benchmarks.multidir_bound import as_kicked_reward, oracle_reward
+
+    on_target = as_kicked_reward(np.array([[5.0, 0.0]]), np.array([88]), np.array([False]),
+                                 np.array([0.0]), np.array([5.0]))
+    assert on_target == pytest.approx(100.0)
+    rng = np.random.default_rng(3)
+    ends = np.column_stack([rng.uniform(1, 6, 50), rng.uniform(-1, 1, 50)])
+    stable, fell = np.full(50, 88), np.zeros(50, dtype=bool)
+    desired, dirs = np.linspace(3, 10, 15), np.linspace(-30, 30, 13)
+    kicked = as_kicked_reward(ends, stable, fell, dirs, desired)
+    bound = oracle_reward(np.hypot(ends[:, 0], ends[:, 1]), stable, fell, desired)
+    assert kicked < bound

@@ -1,0 +1,79 @@
+"""Which start positions an open-loop keyframe kick can reach, and what picking a kick by start gains.
+
+    python -m benchmarks.keyframe_reach [KICK ...] [--episodes 200] [--substeps 1 2]
+        [--first-seed 1000]
+
+Plays each kick (default: the bundled ``keyframe`` and the two longer-reach variants
+in ``benchmarks/data/``) on the same held-out seeds of the straight task at each
+substep count, and prints, per bin of the torso's start offset x behind the ball,
+how many episodes sent the ball >= 2 m without a fall (the keyframe target counts
+these).  Then the best a two-kick selector could do: the first kick from starts
+nearer than a threshold, the other from farther ones -- an upper bound for a
+keyframe that chooses its variant from where the ball is.
+"""
+
+from __future__ import annotations
+
+import argparse
+from dataclasses import replace
+
+import numpy as np
+
+from kicklab.env import make_env
+from kicklab.episodes import run_episode
+from kicklab.kicks import load_kick
+from kicklab.world import PhysicsSettings
+
+DEFAULT_KICKS = ("keyframe", "benchmarks/data/keyframe_reach_start.toml",
+                 "benchmarks/data/keyframe_ss1_only.toml")
+GOOD_DISTANCE = 2.0
+
+
+def good_by_start(ref: str, seeds: range, substeps: int) -> tuple[np.ndarray, np.ndarray]:
+    """(start x per episode, True where the ball went >= 2 m and the robot stayed up)."""
+    env = make_env("naotoe", "straight", physics=replace(PhysicsSettings(), substeps=substeps))
+    kick = load_kick(ref, "naotoe")
+    rows = [run_episode(env, kick, s) for s in seeds]
+    env.close()
+    start_x = np.array([r.start_offset[0] for r in rows])
+    good = np.array([r.distance >= GOOD_DISTANCE and not r.fell for r in rows])
+    return start_x, good
+
+
+def best_split(start_x: np.ndarray, near: np.ndarray, far: np.ndarray) -> tuple[float, int]:
+    """(threshold, good episodes) of the best 'near kick above it, far kick below it' choice."""
+    options = [(t, int(np.where(start_x < t, far, near).sum()))
+               for t in np.unique(np.concatenate([start_x, [np.inf]]))]
+    return max(options, key=lambda o: o[1])
+
+
+def main() -> None:
+    """Print the per-bin table and the best two-kick split per substep count."""
+    ap = argparse.ArgumentParser(description=__doc__.split("\n")[0])
+    ap.add_argument("kicks", nargs="*", default=list(DEFAULT_KICKS))
+    ap.add_argument("--episodes", type=int, default=200)
+    ap.add_argument("--substeps", type=int, nargs="+", default=[1, 2])
+    ap.add_argument("--first-seed", type=int, default=1000)
+    args = ap.parse_args()
+    seeds = range(args.first_seed, args.first_seed + args.episodes)
+    for ss in args.substeps:
+        results = {ref: good_by_start(ref, seeds, ss) for ref in args.kicks}
+        start_x = results[args.kicks[0]][0]
+        edges = np.linspace(start_x.min(), start_x.max() + 1e-9, 7)
+        print(f"substeps {ss}, seeds {seeds.start}..{seeds.stop - 1}: >= 2 m without a fall")
+        print("  start x (m)        n  " + "  ".join(f"{ref.split('/')[-1]:>26}" for ref in args.kicks))
+        for lo, hi in zip(edges[:-1], edges[1:]):
+            m = (start_x >= lo) & (start_x < hi)
+            cells = "  ".join(f"{int(results[ref][1][m].sum()):>26}" for ref in args.kicks)
+            print(f"  {lo:+.3f}..{hi:+.3f}  {int(m.sum()):>4}  {cells}")
+        totals = "  ".join(f"{int(results[ref][1].sum()):>26}" for ref in args.kicks)
+        print(f"  all              {len(start_x):>4}  {totals}")
+        base = results[args.kicks[0]][1]
+        for ref in args.kicks[1:]:
+            t, n = best_split(start_x, base, results[ref][1])
+            print(f"  best split, {args.kicks[0]} nearer than x = {t:+.3f}, "
+                  f"{ref.split('/')[-1]} farther: {n} of {len(start_x)}")
+
+
+if __name__ == "__main__":
+    main()
