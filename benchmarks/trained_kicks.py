@@ -25,10 +25,10 @@ from kicklab.kicks import NoisyKick, load_kick
 FIRST_SEED = 900_000_000
 
 
-def kick_rows(args: tuple[str, str, str, list[int], float]
-              ) -> list[tuple[float, float, bool, int, float, float]]:
-    """(distance, reward, fell, stable cycles, ball end x, y in the kick frame) of the kick
-    ``ref`` on each seed (one process)."""
+def kick_rows(args: tuple[str, str, str, list[int], float]) -> list[tuple]:
+    """(distance, reward, fell, stable cycles, ball end x, y in the kick frame, kicked
+    direction deg, desired direction deg, desired distance) of the kick ``ref`` on each seed
+    (one process)."""
     ref, robot, task, seeds, noise = args
     kwargs = {"directions": (-30.0, 30.0), "distances": (3.0, 10.0)} if task == "multidir" else {}
     env = make_env(robot, task, **kwargs)
@@ -39,7 +39,8 @@ def kick_rows(args: tuple[str, str, str, list[int], float]
     for s in seeds:
         r = run_episode(env, kick, s)
         out.append((r.distance, r.reward, r.fell, r.stable_cycles,
-                    float(r.ball_end[0]), float(r.ball_end[1])))
+                    float(r.ball_end[0]), float(r.ball_end[1]), r.direction_deg,
+                    r.desired_direction_deg, r.desired_distance))
     env.close()
     return out
 
@@ -76,6 +77,24 @@ def main() -> None:
     print(f"  kicks under 5 m: {100 * np.mean(d < 5):.1f}%; falls: {100 * fell.mean():.1f}%")
     print(f"  mean reward: {reward.mean():.2f}")
     print(f"  without a fall: mean distance {d[~fell].mean() if (~fell).any() else 0:.2f} m")
+    if task == "multidir":
+        print_aim(np.array([r[6:9] for r in rows]), d, fell)
+
+
+def aim_slope(desired: np.ndarray, kicked: np.ndarray) -> float:
+    """Least-squares slope of the kicked over the desired value (1 = follows it exactly)."""
+    x = desired - desired.mean()
+    return float(np.dot(x, kicked - kicked.mean()) / np.dot(x, x))
+
+
+def print_aim(aim: np.ndarray, distance: np.ndarray, fell: np.ndarray) -> None:
+    """How well a multi-directional kick follows its desired direction and distance."""
+    kicked_dir, want_dir, want_dist = aim[:, 0], aim[:, 1], aim[:, 2]
+    up = ~fell
+    print(f"  aim (kicks without a fall): direction slope "
+          f"{aim_slope(want_dir[up], kicked_dir[up]):.3f}, distance slope "
+          f"{aim_slope(want_dist[up], distance[up]):.3f} (1 = follows the input), "
+          f"mean direction error {np.mean(np.abs(kicked_dir[up] - want_dir[up])):.1f} deg")
 
 
 if __name__ == "__main__":

@@ -81,3 +81,12 @@ def test_best_split_never_loses_to_either_kick():
     t, n = best_split(x, near, far)
     assert n >= max(near.sum(), far.sum())
     assert n == int(np.where(x < t, far, near).sum())
+
+
+def test_aim_slope_reads_a_followed_input_as_one():
+    """trained_kicks' aim slope: 1 for kicks that follow the input, 0 for a constant kick."""
+    from benchmarks.trained_kicks import aim_slope
+
+    want = np.linspace(-30, 30, 13)
+    assert aim_slope(want, want + 2.0) == pytest.approx(1.0)
+    assert aim_slope(want, np.full(13, 3.0)) == pytest.approx(0.0)
