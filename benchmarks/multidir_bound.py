@@ -22,7 +22,7 @@ import multiprocessing as mp
 
 import numpy as np
 
-from benchmarks.trained_kicks import kick_rows
+from benchmarks.trained_kicks import kick_robot_task, kick_rows
 from kicklab.rewards import MULTIDIR_WEIGHTS, fall_term
 
 FIRST_SEED = 900_000_000
@@ -80,7 +80,8 @@ def main() -> None:
     ap.add_argument("--first-seed", type=int, default=FIRST_SEED)
     args = ap.parse_args()
     seeds = list(range(args.first_seed, args.first_seed + args.episodes))
-    jobs = [(args.kick, "naotoe", "straight", seeds[i::args.processes], 0.0)
+    robot, _ = kick_robot_task(args.kick)
+    jobs = [(args.kick, robot, "straight", seeds[i::args.processes], 0.0)
             for i in range(args.processes)]
     with mp.get_context("forkserver").Pool(args.processes) as pool:
         rows = [r for part in pool.map(kick_rows, jobs) for r in part]
