@@ -1,17 +1,17 @@
-"""How much the 20 ms physics step adds to a kicked ball's distance.
+"""How much the 20 ms physics step changes a kicked ball's distance.
 
     python -m benchmarks.ball_flight [KICK ...] [--episodes 100] [--first-seed 900000000]
 
-At one physics step per 20 ms cycle (kicklab's default, chosen for the robot) a
-bouncing ball sinks up to ~3 cm into the ground before its contact is found, and
-bounces back higher than restitution 0.8 allows; it settles only after seconds of
-bouncing, and flies (linear drag only) where it should roll.  Rolling balls are
-unaffected (the fidelity table), chipped ones are.  For each kick this plays seeded
-straight episodes, takes the ball's state (position, velocity, spin) the cycle its
-speed peaks after the trigger, and flies that ball alone (robot beamed away) for the
-rest of the 8 s at 1 and at 8 substeps: the 8-substep flight is the converged one,
-and the ratio says how much the step size inflates the kick's distance.  Also prints
-the drop test: a ball released 0.15 m up, its first bounce apexes and when it settles.
+kicklab steps physics once per 20 ms cycle (chosen for the robot).  Until stop 7
+Bullet's own bounce at that step came back too high (restitution ~0.9) and chipped
+kicks went up to 10 % too far; ``kicklab.ball.BallStep`` now solves landings in
+closed form.  This script checks what is left of the step dependence.  For each
+kick it plays seeded straight episodes, takes the ball's state (position, velocity,
+spin) the cycle its speed peaks after the trigger, and flies that ball alone (robot
+beamed away) for the rest of the 8 s at 1 and at 8 substeps: the 8-substep flight
+is the closer to converged, and the ratio says how much the step size changes the
+kick's distance.  Also prints the drop test: a ball released 0.15 m up, its first
+bounce apexes and when it settles.
 """
 
 from __future__ import annotations
@@ -20,6 +20,7 @@ import argparse
 
 import numpy as np
 
+from benchmarks.fidelity import ball_drop
 from kicklab.env import make_env
 from kicklab.episodes import run_episode
 from kicklab.kicks import load_kick
@@ -76,19 +77,12 @@ def ball_world(substeps: int) -> World:
 def drop_test(substeps: int, height: float = 0.15) -> tuple[list[float], float]:
     """(first bounce apexes of a ball dropped from ``height``, m; seconds until it rests)."""
     world = ball_world(substeps)
-    world.place_ball(0.0, 0.0, height)
     rest = world.physics.ball.rest_height
-    z, settled = [], None
-    for i in range(int(SECONDS / CYCLE)):
-        world.cycle()
-        pos, vel, _ = world.ball_state()
-        z.append(float(pos[2]))
-        if settled is None and i > 5 and abs(vel[2]) < 0.01 and abs(pos[2] - rest) < 1e-3:
-            settled = (i + 1) * CYCLE
+    z, settled = ball_drop(world, height, SECONDS)
     world.close()
     apexes = [z[i] for i in range(1, len(z) - 1)
               if z[i - 1] < z[i] >= z[i + 1] and z[i] > rest + 1e-3]
-    return apexes[:4], settled if settled is not None else float("nan")
+    return apexes[:4], settled
 
 
 def main() -> None:

@@ -97,17 +97,21 @@ def ball_bounce(world: World, impact_speed: float) -> float:
     return math.sqrt(vel[2] ** 2 + 2 * GRAVITY * max(0.0, pos[2] - spec.rest_height)) / impact
 
 
-def ball_drop_rest_time(world: World, height: float = 0.15, seconds: float = 8.0) -> float:
-    """Seconds until a ball dropped from ``height`` (centre, m) lies still on the ground."""
+def ball_drop(world: World, height: float = 0.15, seconds: float = 8.0
+              ) -> tuple[list[float], float]:
+    """A ball dropped from ``height`` (centre, m): its centre height after every cycle, and
+    the seconds until it lies still on the ground (inf if it does not within ``seconds``)."""
     x0, y0 = BALL_LANE
     rest = world.physics.ball.rest_height
     world.place_ball(x0, y0, height)
+    heights, settled = [], math.inf
     for i in range(int(seconds / CYCLE)):
         world.cycle()
         pos, vel, _ = world.ball_state()
-        if i > 5 and abs(vel[2]) < 0.01 and abs(pos[2] - rest) < 1e-3:
-            return (i + 1) * CYCLE
-    return math.inf
+        heights.append(float(pos[2]))
+        if settled == math.inf and i > 5 and abs(vel[2]) < 0.01 and abs(pos[2] - rest) < 1e-3:
+            settled = (i + 1) * CYCLE
+    return heights, settled
 
 
 # --- robot ----------------------------------------------------------------------
@@ -227,7 +231,7 @@ def measure(substeps: int = 1) -> list[Row]:
             got = ball_bounce(world, v)
             rows.append(Row(f"ball bounce ratio, impact {v} m/s (ball.rsg value, not measured)",
                             got, ref, _abs(0.02)(got, ref), "{:.3f}", "±0.02"))
-        rows.append(Row("ball dropped from 0.15 m: at rest after (s)", ball_drop_rest_time(world),
+        rows.append(Row("ball dropped from 0.15 m: at rest after (s)", ball_drop(world)[1],
                         None, None, "{:.2f}", "info"))
     finally:
         world.close()

@@ -1,4 +1,4 @@
-"""Which start positions an open-loop keyframe kick can reach, and what picking a kick by start gains.
+"""Which starts an open-loop keyframe kick reaches, and what picking a kick by start gains.
 
     python -m benchmarks.keyframe_reach [KICK ...] [--episodes 200] [--substeps 1 2]
         [--first-seed 1000]
@@ -61,7 +61,8 @@ def main() -> None:
         start_x = results[args.kicks[0]][0]
         edges = np.linspace(start_x.min(), start_x.max() + 1e-9, 7)
         print(f"substeps {ss}, seeds {seeds.start}..{seeds.stop - 1}: >= 2 m without a fall")
-        print("  start x (m)        n  " + "  ".join(f"{ref.split('/')[-1]:>26}" for ref in args.kicks))
+        names = "  ".join(f"{ref.split('/')[-1]:>26}" for ref in args.kicks)
+        print(f"  start x (m)        n  {names}")
         for lo, hi in zip(edges[:-1], edges[1:]):
             m = (start_x >= lo) & (start_x < hi)
             cells = "  ".join(f"{int(results[ref][1][m].sum()):>26}" for ref in args.kicks)

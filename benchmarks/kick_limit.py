@@ -4,7 +4,7 @@
 
 Part 1, the ball: launches kicklab's ball (SimSpark's drag, bounce and rolling
 friction, no spin) from its rest position at each speed and elevation, at 8 physics
-substeps (``--substeps``; at 1 a bouncing ball bounces too long, see
+substeps (``--substeps``; closer to converged than kicklab's default 1, see
 ``ball_flight``), and prints where it is 8 s later, and the slowest launch that
 reaches ``--target`` metres at each elevation.  Part 2, the leg: holds the torso
 fixed in the air (so balance costs nothing), winds the right leg back to its joint

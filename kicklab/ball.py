@@ -4,8 +4,9 @@ The ball touches its own ground plane (collision group ``GROUND_BALL``): Bullet
 multiplies restitutions, so one plane could not give the ball-ground contact
 its own behaviour, ball-foot 0.8 and foot-ground 0 at once; two coincident
 planes filtered by collision group can.  Bullet's ball-ground contact is
-inelastic, and ``BallStep`` solves a landing ball's bounce in closed form.  Drag (SimSpark's DragController) is applied as a force
-and torque before every physics step.
+inelastic, and ``BallStep`` solves a landing ball's bounce in closed form.
+Drag (SimSpark's DragController) is applied as a force and torque before
+every physics step.
 
 Calibration (``shared/specs/simspark-measured.md``): with the defaults below
 the roll-out distances after 1, 2, 4 and 8 s for v0 = 1..8 m/s are within
@@ -153,16 +154,6 @@ def add_ball(client, spec: BallSpec) -> int:
     return ball
 
 
-def apply_ball_drag(client, ball: int, spec: BallSpec) -> None:
-    """SimSpark's drag: F = -linear_drag * v, tau = -angular_drag * omega (world frame)."""
-    v, w = client.getBaseVelocity(ball)
-    pos = client.getBasePositionAndOrientation(ball)[0]
-    client.applyExternalForce(ball, -1, [-spec.linear_drag * x for x in v], pos,
-                              pybullet.WORLD_FRAME)
-    client.applyExternalTorque(ball, -1, [-spec.angular_drag * x for x in w],
-                               pybullet.WORLD_FRAME)
-
-
 #: Below this speed (m/s, and rad/s of spin) the ball is at rest and ``BallStep`` skips its
 #: drag: the drag there is under 1e-8 N, against 0.26 N of weight, and would move
 #: the ball less than 10 um in 8 s.  A resting ball reads about 1e-8 m/s (1 substep).
@@ -207,7 +198,8 @@ def solve_landing(pos, vel, spin, step: float, spec: BallSpec) -> Landing | None
     x_end, y_end = x + vx * t_hit + rx * rest, y + vy * t_hit + ry * rest
     if v_impact > spec.bounce_velocity:
         up = spec.restitution * v_impact
-        z_end, vz_end = spec.rest_height + up * rest - 0.5 * _GRAVITY * rest * rest, up - _GRAVITY * rest
+        z_end = spec.rest_height + up * rest - 0.5 * _GRAVITY * rest * rest
+        vz_end = up - _GRAVITY * rest
     else:
         z_end, vz_end = spec.rest_height, 0.0
     wz = float(spin[2])
@@ -278,11 +270,11 @@ class BallStep:
         """
         if self._falling is None:
             return
-        pos, quat, vel, spin = self._falling
-        landing = solve_landing(pos, vel, spin, self.step, self.spec)
         contacts = self._client.getContactPoints(bodyA=self.ball)
         if any(c[2] != self.ground and c[8] <= 1e-4 for c in contacts):
             return
+        pos, quat, vel, spin = self._falling
+        landing = solve_landing(pos, vel, spin, self.step, self.spec)
         if landing is not None:
             new_pos, new_vel, new_spin = landing.position, landing.velocity, landing.spin
             self.landings += 1

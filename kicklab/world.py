@@ -15,8 +15,8 @@ import pybullet
 from pybullet_utils.bullet_client import BulletClient
 
 from kicklab.ball import (
-    BallStep,
     BallSpec,
+    BallStep,
     add_ball,
     add_ball_ground,
     bullet_bounce_threshold,
