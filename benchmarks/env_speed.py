@@ -35,29 +35,32 @@ from kicklab.world import CYCLE, PhysicsSettings
 
 
 def control_cycles(robot: str, cycles: int, physics: PhysicsSettings | None = None,
-                   chunk: int = 50) -> tuple[float, float, list[np.ndarray]]:
-    """(cycles/s of the full cycle, of raw stepping replaying it, the commands), CPU time.
+                   chunk: int = 50) -> tuple[float, float, float, list[np.ndarray]]:
+    """Cycles/s of the full cycle, of raw stepping replaying it, and of raw stepping plus
+    only the PyBullet reads the perceptors need (the floor of any Python env); CPU time.
 
-    The two alternate every ``chunk`` cycles: the full cycles run from a saved
-    state, then the raw replay of their commands from the same state, so slow
-    drifts of the machine's speed hit both alike.
+    The three alternate every ``chunk`` cycles from the same saved state, so slow
+    drifts of the machine's speed hit them alike.
     """
     env = make_env(robot, "straight", physics=physics)
     env.reset(seed=0)
     obs = ObservationBuilder(env.spec_robot)
-    commands, t_full, t_raw = [], 0.0, 0.0
+    commands, t_full, t_raw, t_reads = [], 0.0, 0.0, 0.0
     for start in range(0, cycles, chunk):
         before = env.world.snapshot()
         t, done = _full_cycles(env, obs, start, min(chunk, cycles - start))
         after = env.world.snapshot()
         env.world.restore(before)
-        t_full, t_raw = t_full + t, t_raw + _raw_cycles(env.world, done)
+        t_raw += _raw_cycles(env.world, done)
+        env.world.restore(before)
+        t_reads += _raw_cycles(env.world, done, reads=True)
+        t_full += t
         env.world.restore(after)
         for snap in (before, after):
             env.world.discard(snap)
         commands += done
     env.close()
-    return cycles / t_full, cycles / t_raw, commands
+    return cycles / t_full, cycles / t_raw, cycles / t_reads, commands
 
 
 def _full_cycles(env, obs: ObservationBuilder, first: int, n: int) -> tuple[float, list]:
@@ -71,13 +74,26 @@ def _full_cycles(env, obs: ObservationBuilder, first: int, n: int) -> tuple[floa
     return time.process_time() - t0, commands
 
 
-def _raw_cycles(w, commands: list[np.ndarray]) -> float:
+def _raw_cycles(w, commands: list[np.ndarray], reads: bool = False) -> float:
+    """CPU seconds to replay ``commands``; with ``reads`` also the perceptors' PyBullet reads:
+    joint states, torso pose and velocity, ball pose, foot-ground contacts, the contacted
+    feet's link states (what ``SensorReader.read`` asks PyBullet for, without its algebra)."""
+    c = w.client
+    feet = [w.link_index[s.body] for s in w.spec.force_sensors]
     t0 = time.process_time()
     for v in commands:
-        w.client.setJointMotorControlArray(w.robot, w.joint_ids, pybullet.VELOCITY_CONTROL,
-                                           targetVelocities=v, forces=w.motors.forces)
+        c.setJointMotorControlArray(w.robot, w.joint_ids, pybullet.VELOCITY_CONTROL,
+                                    targetVelocities=v, forces=w.motors.forces)
         for _ in range(w.physics.substeps):
-            w.client.stepSimulation()
+            c.stepSimulation()
+        if reads:
+            c.getJointStates(w.robot, w.joint_ids)
+            c.getMatrixFromQuaternion(c.getBasePositionAndOrientation(w.robot)[1])
+            c.getBaseVelocity(w.robot)
+            c.getBasePositionAndOrientation(w.ball)
+            touching = {cp[3] for cp in c.getContactPoints(bodyA=w.robot, bodyB=w.ground)}
+            if touching:
+                c.getLinkStates(w.robot, [f for f in feet if f in touching])
     return time.process_time() - t0
 
 
@@ -125,12 +141,20 @@ def main() -> None:
     ap.add_argument("--substeps", type=int, default=PhysicsSettings().substeps)
     ap.add_argument("--bank-uses", type=int, default=4)
     args = ap.parse_args()
-    full, raw, _ = control_cycles(args.robot, args.cycles, PhysicsSettings(substeps=args.substeps))
+    if args.cycles < 1 or args.episodes < 0:
+        ap.error("--cycles must be >= 1 and --episodes >= 0")
+    full, raw, reads, _ = control_cycles(args.robot, args.cycles,
+                                         PhysicsSettings(substeps=args.substeps))
     print(f"robot {args.robot}, substeps {args.substeps}")
     print("| measure | value |\n|---|---|")
     print(f"| control cycles/s, robot stepping in place (1 core) | {full:,.0f} |")
     print(f"| raw stepSimulation cycles/s, same motion (1 core) | {raw:,.0f} |")
     print(f"| env overhead over raw stepping | {100 * (raw / full - 1):.1f}% |")
+    print(f"| raw stepping + the perceptors' PyBullet reads only (1 core) | {reads:,.0f} |")
+    print(f"| overhead of those reads alone (the floor of a Python env) | "
+          f"{100 * (raw / reads - 1):.1f}% |")
+    if args.episodes == 0:
+        return
     for uses, label in ((1, ""), (args.bank_uses, f", state bank ({args.bank_uses} uses)")):
         for procs in (1, 2):
             eps, cyc = episodes_per_second(args.robot, args.episodes, procs, args.substeps, uses)

@@ -44,13 +44,20 @@ PARAMS = {
 }
 #: with --reach: the support toe bends (heel up) and the support hip leans on in the swing
 REACH_PARAMS = {"support_toe": (0.0, 40.0, 3.0), "swing_lean": (-20.0, 20.0, 0.0)}
+#: with --adapt: deg per cm of the ball's distance ahead of the torso beyond ADAPT_REF, at the
+#: trigger, added to the swing hip and knee, the support hip (lean) and ankle of the wind-up
+ADAPT_PARAMS = {"swing_hip_reach": (-6.0, 6.0, 0.0), "swing_knee_reach": (-6.0, 6.0, 0.0),
+                "lean_reach": (-6.0, 6.0, 0.0), "support_ankle_reach": (-6.0, 6.0, 0.0)}
+ADAPT_REF = 0.21  #: m: the middle of the paper's start rectangle behind the ball
 STAND = {"hip": 24.1, "knee": -53.1, "ankle": 29.0}
 TOP = 6.1395
 
 
 def _j(**joints) -> str:
-    return "".join(f"joints.{k} = {{ angle = {a:.1f}, speed = {s:.4f} }}\n"
-                   for k, (a, s) in joints.items())
+    """TOML lines of joints given as (angle, speed) or (angle, speed, reach)."""
+    return "".join(f"joints.{k} = {{ angle = {v[0]:.1f}, speed = {v[1]:.4f}"
+                   + (f", reach = {v[2]:.2f}" if len(v) > 2 and v[2] else "") + " }\n"
+                   for k, v in joints.items())
 
 
 def decode(x: np.ndarray, params: dict = PARAMS) -> dict[str, float]:
@@ -85,24 +92,33 @@ def _keyframe_text(c: dict[str, float], made_by: str, name: str, robot: str, mod
         "# cycles after the trigger. Angles in degrees (SimSpark signs), speeds in rad/s.\n"
         f'name = "{name}"\nrobot = "{robot}"\n'
         'description = "Shift the weight left, wind up, swing through the ball, recover."\n'
-        f'made_by = "{made_by}"\n\n'
+        f'made_by = "{made_by}"\n'
+        + (f"reach_ref = {ADAPT_REF}  # m ahead of the torso at which the angles apply as "
+           "written\n" if _adaptive(c) else "") + "\n"
         f"[[phase]]  # shift the weight onto the left foot, unload the right\n"
         f"cycles = {c['shift_cycles']}\n"
         + _j(lle2=(sh, 3.0), rle2=(-sh, 3.0), lle6=(-sh, 3.0), rle6=(sh, 3.0),
              rle4=(STAND["knee"] - c["lift_knee"], TOP))
         + f"\n[[phase]]  # wind up the right leg, lean over the support foot\n"
         f"cycles = {c['wind_cycles']}\n"
-        + _j(lle3=(STAND["hip"] + c["lean"], 3.0), lle5=(STAND["ankle"] + c["support_ankle"], 3.0),
+        + _j(lle3=(STAND["hip"] + c["lean"], 3.0, c.get("lean_reach", 0.0)),
+             lle5=(STAND["ankle"] + c["support_ankle"], 3.0, c.get("support_ankle_reach", 0.0)),
              rle3=(c["wind_hip"], TOP), rle4=(c["wind_knee"], TOP), rle5=(c["wind_ankle"], TOP),
              rle7=(c["wind_toe"], TOP), **_reach_wind(c))
         + f"\n[[phase]]  # swing through the ball\ncycles = {c['swing_cycles']}\n"
-        + _j(rle3=(c["swing_hip"], TOP), rle4=(c["swing_knee"], TOP),
+        + _j(rle3=(c["swing_hip"], TOP, c.get("swing_hip_reach", 0.0)),
+             rle4=(c["swing_knee"], TOP, c.get("swing_knee_reach", 0.0)),
              rle5=(c["swing_ankle"], TOP), rle7=(c["swing_toe"], TOP), **_reach_swing(c))
         + f"\n[[phase]]  # back to the stand pose\ncycles = {recover}\n"
         + _j(lle2=(0.0, 3.0), rle2=(0.0, 3.0), lle6=(0.0, 3.0), rle6=(0.0, 3.0),
              lle3=(STAND["hip"], 3.0), lle5=(STAND["ankle"], 3.0), rle3=(STAND["hip"], 4.0),
              rle4=(STAND["knee"], 4.0), rle5=(STAND["ankle"], 4.0), rle7=(0.0, 4.0),
              **({"lle7": (0.0, 3.0)} if "support_toe" in c else {})))
+
+
+def _adaptive(c: dict[str, float]) -> bool:
+    """Whether a candidate has --adapt gains (its file then needs ``reach_ref``)."""
+    return any(c.get(k) for k in ADAPT_PARAMS)
 
 
 def _reach_wind(c: dict[str, float]) -> dict[str, tuple[float, float]]:
@@ -123,6 +139,9 @@ def from_toml(path: str) -> dict[str, float]:
 
     raw = tomllib.loads(open(path).read())["phase"]
     j = [{k: v["angle"] for k, v in p["joints"].items()} for p in raw]
+    gain = [{k: v["reach"] for k, v in p["joints"].items() if "reach" in v} for p in raw]
+    adapt = {"swing_hip_reach": gain[2].get("rle3"), "swing_knee_reach": gain[2].get("rle4"),
+             "lean_reach": gain[1].get("lle3"), "support_ankle_reach": gain[1].get("lle5")}
     return {"shift": j[0]["lle2"], "lift_knee": STAND["knee"] - j[0]["rle4"],
             "lean": j[1]["lle3"] - STAND["hip"], "support_ankle": j[1]["lle5"] - STAND["ankle"],
             "wind_hip": j[1]["rle3"], "wind_knee": j[1]["rle4"], "wind_ankle": j[1]["rle5"],
@@ -132,7 +151,8 @@ def from_toml(path: str) -> dict[str, float]:
             "shift_cycles": raw[0]["cycles"], "wind_cycles": raw[1]["cycles"],
             "swing_cycles": raw[2]["cycles"],
             **({"support_toe": j[1]["lle7"]} if "lle7" in j[1] else {}),
-            **({"swing_lean": j[2]["lle3"] - j[1]["lle3"]} if "lle3" in j[2] else {})}
+            **({"swing_lean": j[2]["lle3"] - j[1]["lle3"]} if "lle3" in j[2] else {}),
+            **{k: v for k, v in adapt.items() if v is not None}}
 
 
 def evaluate(envs, path: str, episodes: int, good_bonus: float = 2.0,
@@ -177,6 +197,9 @@ def main() -> None:
     ap.add_argument("--sigma", type=float, default=0.15)
     ap.add_argument("--reach", action="store_true",
                     help="also search a support-toe bend and a swing-phase lean (more reach)")
+    ap.add_argument("--adapt", action="store_true",
+                    help="also search reach gains: swing hip and knee, support lean and ankle "
+                    "follow the ball's distance at the trigger")
     ap.add_argument("--objective", choices=["kick", "distance"], default="kick",
                     help="kick: long kicks that stay up; distance: ball distance alone, "
                     "falls allowed")
@@ -186,7 +209,8 @@ def main() -> None:
     command = "python benchmarks/tune_keyframe.py " + " ".join(sys.argv[1:])
     envs = [make_env(args.robot, "straight", physics=replace(PhysicsSettings(), substeps=s))
             for s in args.substeps]
-    params = {**PARAMS, **(REACH_PARAMS if args.reach else {})}
+    params = {**PARAMS, **(REACH_PARAMS if args.reach else {}),
+              **(ADAPT_PARAMS if args.adapt else {})}
     start = {k: v[2] for k, v in params.items()}
     if args.start:
         start.update({k: v for k, v in from_toml(args.start).items() if k in params})

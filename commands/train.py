@@ -70,11 +70,15 @@ def _command_line() -> str:
         value, flag = ctx.params[param.name], param.opts[0]
         if param.is_flag and param.secondary_opts and not value:
             flag = param.secondary_opts[0]  # --no-...
-        parts += [flag] if param.is_flag else [flag, shlex.quote(str(value))]
+        if param.multiple:
+            parts += [x for v in value for x in (flag, shlex.quote(str(v)))]
+        else:
+            parts += [flag] if param.is_flag else [flag, shlex.quote(str(value))]
     return " ".join(parts)
 
 
-def _open_run(resume, profile, multi_dir, robot, name, runs_dir, overrides, trust):
+def _open_run(resume, profile, multi_dir, robot, name, runs_dir, overrides, settings, trust):
+    from kicklab.profiles import RESUMABLE
     from kicklab.runs import RunFolder
 
     command = _command_line()
@@ -82,14 +86,19 @@ def _open_run(resume, profile, multi_dir, robot, name, runs_dir, overrides, trus
         fixed = [k for k, v in overrides.items() if v is not None and k not in RESUME_FLAGS]
         if fixed or profile or multi_dir or robot or name:
             raise KicklabError("--resume continues a run with its own profile; only --steps, "
-                               "--hours and --[no-]collect-during-update may change")
+                               "--hours, --[no-]collect-during-update and --set may change")
+        locked = [k for k in settings if k not in RESUMABLE]
+        if locked:
+            raise KicklabError(f"--resume: --set {locked[0]} is fixed by the run; --set may "
+                               f"change {', '.join(RESUMABLE)}")
         run = RunFolder.open(resume)
         budget = {k: overrides[k] for k in RESUME_FLAGS if overrides[k] is not None}
-        if budget:
-            run.update_profile(run.profile().with_overrides(**budget))
+        if budget or settings:
+            run.update_profile(run.profile().with_overrides(**settings, **budget))
         run.record_command(command)
         return run
-    resolved = _resolve(profile, multi_dir, robot, overrides)
+    given = {k: v for k, v in overrides.items() if v is not None}  # flags win over --set
+    resolved = _resolve(profile, multi_dir, robot, {**settings, **given})
     name = name or f"{resolved.name}-{time.strftime('%Y%m%d-%H%M%S')}"
     return RunFolder.create(runs_dir, name, resolved, command, trust=trust)
 
@@ -115,17 +124,24 @@ def _open_run(resume, profile, multi_dir, robot, name, runs_dir, overrides, trus
 @click.option("--collect-during-update/--no-collect-during-update", default=None,
               help="collect the next rollout while PPO updates (profile value by default; "
               "may change on --resume)")
+@click.option("--set", "settings", metavar="KEY=VALUE", multiple=True,
+              help="change any profile value, e.g. --set fall_weight=3 (repeatable; on "
+              "--resume the reward and optimiser values)")
 @click.option("--trust", is_flag=True, help="allow an --init kick file that needs unpickling "
               "(an SB3 .zip); only for files you trust")
 def command(profile, multi_dir, robot, envs, workers, steps, hours, seed, name, init, resume,
-            backend, runs_dir, checkpoint_minutes, collect_during_update, trust) -> None:
+            backend, runs_dir, checkpoint_minutes, collect_during_update, settings,
+            trust) -> None:
     """Train a kick with PPO; writes runs/NAME/ (profile, metrics, curve, checkpoints, kick)."""
     if seed is not None and seed < 0:
         raise KicklabError(f"--seed must be >= 0, got {seed}")
     overrides = {"envs": envs, "workers": workers, "steps": steps, "hours": hours, "seed": seed,
                  "init": init, "checkpoint_minutes": checkpoint_minutes,
                  "collect_during_update": collect_during_update}
-    run = _open_run(resume, profile, multi_dir, robot, name, runs_dir, overrides, trust)
+    from kicklab.profiles import parse_settings
+
+    run = _open_run(resume, profile, multi_dir, robot, name, runs_dir, overrides,
+                    parse_settings(settings), trust)
     from kicklab.training import train_run
 
     console = Console()

@@ -307,6 +307,34 @@ def _toml_value(v: Any) -> str:
     return repr(v)
 
 
+#: fields ``--set`` may change when a run is resumed: the reward and the optimiser's steps; the
+#: rest (robot, task, network, action map, normaliser, init, seed, pool) are the run's own
+RESUMABLE = ("learning_rate", "gamma", "gae_lambda", "n_steps", "nminibatches", "n_epochs",
+             "clip_range", "ent_coef", "vf_coef", "max_grad_norm", "target_kl", "directions",
+             "distances", "fall_weight", "fall_distance_credit", "accuracy_weight", "steps",
+             "hours", "checkpoint_minutes", "collect_during_update")
+
+
+def parse_settings(items: list[str] | tuple[str, ...]) -> dict[str, Any]:
+    """``KEY=VALUE`` strings (``--set``) as profile changes; a VALUE is read as TOML
+    (``3``, ``1e-4``, ``[16, 16]``, ``true``) or else taken as a string (``init=ppo``).
+    Unknown keys are an error naming the key; values are checked by ``with_overrides``."""
+    names = [f.name for f in fields(Profile)]
+    out: dict[str, Any] = {}
+    for item in items:
+        key, sep, text = item.partition("=")
+        key = key.strip()
+        if not sep or not key:
+            raise KicklabError(f"--set {item!r}: expected KEY=VALUE, e.g. fall_weight=3")
+        if key not in names:
+            raise KicklabError(f"--set: {_unknown(key, names)}")
+        try:
+            out[key] = tomllib.loads(f"v = {text.strip()}")["v"]
+        except tomllib.TOMLDecodeError:
+            out[key] = text.strip()
+    return out
+
+
 # --- reading files -------------------------------------------------------------------------
 def bundled_profiles() -> list[str]:
     """Names of the profiles shipped with kicklab."""

@@ -60,6 +60,10 @@ def test_load_by_path(tmp_path):
     (GOOD.replace("angle = 10", 'angle = "x"'), "phase[0].joints.rle3.angle"),
     (GOOD.replace("cycles = 3", "cycles = 19"), "phase"),
     ("colour = 1\n" + GOOD, "colour"),
+    (GOOD.replace("speed = 5.0", "speed = 5.0, reach = 2.0"), "reach_ref"),
+    ("reach_ref = 0.2\n" + GOOD.replace("speed = 5.0", "speed = 5.0, reach = 40"),
+     "phase[0].joints.rle3.reach"),
+    ("reach_ref = 3.0\n" + GOOD, "reach_ref"),
 ])
 def test_bad_field_is_named(tmp_path, text, field):
     """A missing or out-of-range field raises an error naming that field."""
@@ -124,7 +128,8 @@ def test_noisy_kick_on_angles_leaves_the_speeds_alone():
 
 def test_keyframe_tuner_writes_back_the_bundled_kick(tmp_path):
     """The tuner's parameter read-back of the bundled kick writes the same phases (so its
-    recorded command still describes the bundled file), also with the --reach entries."""
+    recorded command still describes the bundled file), also with the --reach and --adapt
+    entries."""
     import tomllib
 
     from benchmarks.tune_keyframe import from_toml, to_toml
@@ -137,3 +142,36 @@ def test_keyframe_tuner_writes_back_the_bundled_kick(tmp_path):
     back = from_toml(str(reach))
     assert back["support_toe"] == 10.0 and back["swing_lean"] == -3.0
     assert read_keyframe(reach).robot == "naotoe"
+    gains = {"swing_hip_reach": 1.5, "swing_knee_reach": -2.0, "lean_reach": 0.5,
+             "support_ankle_reach": -0.25}
+    adapt = tmp_path / "adapt.toml"
+    adapt.write_text(to_toml({**params, **gains}))
+    assert {k: from_toml(str(adapt))[k] for k in gains} == gains
+    assert read_keyframe(adapt).adaptive
+
+
+def _reach_kick(tmp_path, reach: float) -> KeyframeKick:
+    text = "reach_ref = 0.2\n" + GOOD.replace("speed = 5.0", f"speed = 5.0, reach = {reach}")
+    return read_keyframe(_write(tmp_path, text))
+
+
+def test_reach_moves_the_angle_with_the_ball(tmp_path):
+    """A joint with reach r deg/cm aims r * (cm the ball lies beyond reach_ref) further; none at
+    the reference, and the schedule is fixed from the first learning cycle's observation."""
+    env = make_env("naotoe", "straight")
+    obs, _ = env.reset(seed=0)
+    kick, plain = _reach_kick(tmp_path, 2.0), _reach_kick(tmp_path, 0.0)
+    assert kick.adaptive and not plain.adaptive
+    kick.reset(env.actions)
+    plain.reset(env.actions)
+    k = env.actions.index.tolist().index(env.spec_robot.joints.index(env.spec_robot.joint("rle3")))
+    ahead = obs.copy()
+    ahead[kick._ball_forward] = 0.2 + 0.03  # 3 cm beyond the reference
+    at_ref = obs.copy()
+    at_ref[kick._ball_forward] = 0.2
+    angle = lambda a: env.actions.decode(a)[0][k]  # noqa: E731
+    assert np.allclose(kick.act(at_ref, 0), plain.act(at_ref, 0))
+    moved = angle(kick.act(ahead, 0)) - angle(plain.act(ahead, 0))
+    assert moved == pytest.approx(np.radians(6.0), abs=1e-6)
+    later = kick.act(at_ref, 5)  # no re-planning after cycle 0
+    assert angle(later) - angle(plain.act(at_ref, 5)) == pytest.approx(np.radians(6.0), abs=1e-6)

@@ -157,6 +157,43 @@ def test_resume_may_switch_collection_during_updates(quick_run, tmp_path, runner
         assert RunFolder(run).commands()[-1].endswith(flag)
 
 
+def test_resume_may_set_the_reward(quick_run, tmp_path, runner):
+    """--resume --set fall_weight=3 changes that profile value only, and the history says so."""
+    import shutil
+
+    run = tmp_path / "runs" / "f"
+    shutil.copytree(quick_run, run)
+    before = RunFolder(run).profile()
+    steps = int(RunFolder(run).metrics()[-1]["steps"]) + 128
+    result = runner.invoke(cli, ["train", "--resume", str(run), "--steps", str(steps),
+                                 "--set", "fall_weight=3"])
+    assert result.exit_code == 0, result.output
+    after = RunFolder(run).profile()
+    assert after.fall_weight == 3.0 and after.reward_weights()["fall"] == 3.0
+    assert after.with_overrides(steps=before.steps).to_dict() == \
+        {**before.to_dict(), "fall_weight": 3.0}
+    assert RunFolder(run).commands()[-1].endswith("--set fall_weight=3")
+
+
+@pytest.mark.parametrize("args, words", [
+    (["--set", "fall_wieght=3"], ("fall_wieght", "fall_weight")),
+    (["--set", "learning_rate=-1"], ("learning_rate",)),
+    (["--set", "noequals"], ("KEY=VALUE",)),
+    (["--set", "envs=zero"], ("envs",)),
+])
+def test_bad_set_is_one_line(args, words, runner):
+    """A --set with an unknown key, a bad value or no '=' is a one-line error naming it."""
+    result = runner.invoke(cli, [*QUICK, "--name", "bad", *args])
+    assert_one_line_error(result, *words)
+    assert not Path("runs/bad").exists()
+
+
+def test_resume_refuses_to_set_the_network(quick_run, runner):
+    """--resume --set net_arch=... is refused: the checkpoint fixes the network."""
+    result = runner.invoke(cli, ["train", "--resume", str(quick_run), "--set", "net_arch=[8]"])
+    assert_one_line_error(result, "net_arch", "fixed by the run")
+
+
 def test_resume_of_a_folder_that_is_not_a_run(runner):
     """--resume of a folder without a run's files says it is not a run."""
     Path("notarun").mkdir()
