@@ -67,7 +67,9 @@ def decode(x: np.ndarray, params: dict = PARAMS) -> dict[str, float]:
         value = lo + float(np.clip(v, 0.0, 1.0)) * (hi - lo)
         out[name] = int(round(value)) if name.endswith("cycles") else value
     # the three moving phases leave at least one cycle of the 18 for the recovery
-    out["swing_cycles"] = min(out["swing_cycles"], 17 - out["shift_cycles"] - out["wind_cycles"])
+    if "swing_cycles" in out:
+        out["swing_cycles"] = min(out["swing_cycles"],
+                                  17 - out["shift_cycles"] - out["wind_cycles"])
     return out
 
 
@@ -78,10 +80,11 @@ def _robot_joints(robot: str, text: str) -> str:
     return "".join(line for line in text.splitlines(keepends=True) if "le7 " not in line)
 
 
-def to_toml(c: dict[str, float], made_by: str = "", robot: str = "naotoe") -> str:
+def to_toml(c: dict[str, float], made_by: str = "", robot: str = "naotoe",
+            name: str | None = None) -> str:
     """The keyframe file of a candidate (the toe entries are dropped for NAO)."""
-    name, model = ("keyframe", "NAOToe") if robot == "naotoe" else (f"keyframe-{robot}", "NAO")
-    return _robot_joints(robot, _keyframe_text(c, made_by, name, robot, model))
+    default, model = ("keyframe", "NAOToe") if robot == "naotoe" else (f"keyframe-{robot}", "NAO")
+    return _robot_joints(robot, _keyframe_text(c, made_by, name or default, robot, model))
 
 
 def _keyframe_text(c: dict[str, float], made_by: str, name: str, robot: str, model: str) -> str:
@@ -91,7 +94,9 @@ def _keyframe_text(c: dict[str, float], made_by: str, name: str, robot: str, mod
         f"# Hand-designed open-loop right-leg kick for {model}, played in the 18 learning\n"
         "# cycles after the trigger. Angles in degrees (SimSpark signs), speeds in rad/s.\n"
         f'name = "{name}"\nrobot = "{robot}"\n'
-        'description = "Shift the weight left, wind up, swing through the ball, recover."\n'
+        'description = "Shift the weight left, wind up, swing through the ball, recover.'
+        + (" The lean and the swing follow the ball's distance at the trigger." if _adaptive(c)
+           else "") + '"\n'
         f'made_by = "{made_by}"\n'
         + (f"reach_ref = {ADAPT_REF}  # m ahead of the torso at which the angles apply as "
            "written\n" if _adaptive(c) else "") + "\n"
@@ -195,11 +200,15 @@ def main() -> None:
     ap.add_argument("--start", help="a keyframe file written by this script to start from "
                     "instead of the hand-made values")
     ap.add_argument("--sigma", type=float, default=0.15)
+    ap.add_argument("--name", help="the kick's name in the file (default keyframe, "
+                    "keyframe-nao)")
     ap.add_argument("--reach", action="store_true",
                     help="also search a support-toe bend and a swing-phase lean (more reach)")
     ap.add_argument("--adapt", action="store_true",
                     help="also search reach gains: swing hip and knee, support lean and ankle "
                     "follow the ball's distance at the trigger")
+    ap.add_argument("--only-adapt", action="store_true",
+                    help="search only the --adapt gains; every other value stays --start's")
     ap.add_argument("--objective", choices=["kick", "distance"], default="kick",
                     help="kick: long kicks that stay up; distance: ball distance alone, "
                     "falls allowed")
@@ -210,10 +219,17 @@ def main() -> None:
     envs = [make_env(args.robot, "straight", physics=replace(PhysicsSettings(), substeps=s))
             for s in args.substeps]
     params = {**PARAMS, **(REACH_PARAMS if args.reach else {}),
-              **(ADAPT_PARAMS if args.adapt else {})}
+              **(ADAPT_PARAMS if args.adapt or args.only_adapt else {})}
     start = {k: v[2] for k, v in params.items()}
     if args.start:
         start.update({k: v for k, v in from_toml(args.start).items() if k in params})
+    fixed = {}
+    if args.only_adapt:  # the kick as it is; CMA-ES moves only the gains
+        fixed = {k: v for k, v in start.items() if k not in ADAPT_PARAMS}
+        if args.start:
+            fixed.update({k: v for k, v in from_toml(args.start).items()
+                          if k not in ADAPT_PARAMS})
+        params = {k: v for k, v in params.items() if k in ADAPT_PARAMS}
     x0 = np.array([(start[k] - lo) / (hi - lo) for k, (lo, hi, _) in params.items()])
     es = cma.CMAEvolutionStrategy(x0, args.sigma, {"bounds": [0, 1], "seed": args.seed,
                                              "popsize": 10, "maxfevals": args.evals,
@@ -222,7 +238,7 @@ def main() -> None:
     while not es.stop():
         xs, losses = es.ask(), []
         for x in xs:
-            cand = decode(x, params)
+            cand = {**fixed, **decode(x, params)}
             with open(tmp, "w") as fh:
                 fh.write(to_toml(cand, robot=args.robot))
             score, means, falls, good = evaluate(envs, tmp, args.episodes, args.good_bonus,
@@ -233,7 +249,7 @@ def main() -> None:
                 best = score
                 with open(args.out, "w") as fh:
                     fh.write(to_toml(cand, f"{command} (evaluation {i}, score {score:.2f})",
-                                     args.robot))
+                                     args.robot, args.name))
             losses.append(-score)
             i += 1
         es.tell(xs, losses)
