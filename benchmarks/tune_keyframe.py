@@ -93,7 +93,10 @@ def _keyframe_text(c: dict[str, float], made_by: str, name: str, robot: str, mod
     return (
         f"# Hand-designed open-loop right-leg kick for {model}, played in the 18 learning\n"
         "# cycles after the trigger. Angles in degrees (SimSpark signs), speeds in rad/s.\n"
-        f'name = "{name}"\nrobot = "{robot}"\n'
+        + ("# reach: deg per cm the ball lies ahead of the torso beyond reach_ref, read at\n"
+           "# the first learning cycle (the motion is open loop from then on).\n"
+           if _adaptive(c) else "")
+        + f'name = "{name}"\nrobot = "{robot}"\n'
         'description = "Shift the weight left, wind up, swing through the ball, recover.'
         + (" The lean and the swing follow the ball's distance at the trigger." if _adaptive(c)
            else "") + '"\n'

@@ -175,6 +175,15 @@ def test_resume_may_set_the_reward(quick_run, tmp_path, runner):
     assert RunFolder(run).commands()[-1].endswith("--set fall_weight=3")
 
 
+def test_set_changes_a_new_run_profile(runner):
+    """--set on a new run lands in its resolved profile; a flag given too wins over --set."""
+    result = runner.invoke(cli, [*QUICK, "--name", "s", "--steps", "64", "--set",
+                                 "fall_weight=2.5", "--set", "envs=4", "--envs", "2"])
+    assert result.exit_code == 0, result.output
+    profile = RunFolder(Path("runs/s")).profile()
+    assert profile.fall_weight == 2.5 and profile.envs == 2
+
+
 @pytest.mark.parametrize("args, words", [
     (["--set", "fall_wieght=3"], ("fall_wieght", "fall_weight")),
     (["--set", "learning_rate=-1"], ("learning_rate",)),
