@@ -16,14 +16,13 @@ rate 3e-4 better than 3e-5 and 64 hidden units better than 16 (V-A1, V-A3).
 from __future__ import annotations
 
 import argparse
-import multiprocessing as mp
 import subprocess
 import sys
 from pathlib import Path
 
 import numpy as np
 
-from benchmarks.trained_kicks import FIRST_SEED, kick_rows
+from benchmarks.trained_kicks import FIRST_SEED, kick_rows_parallel
 from kicklab.runs import RunFolder
 
 #: name -> the --set values that make it from the ``straight`` profile
@@ -60,9 +59,7 @@ def thirds(rows: list[dict], minutes: float) -> list[tuple[float, float, float]]
 def held_out(kick: Path, episodes: int) -> tuple[float, float, float]:
     """(mean distance, falls %, mean reward) of a straight kick on held-out seeds, 2 processes."""
     seeds = list(range(FIRST_SEED, FIRST_SEED + episodes))
-    jobs = [(str(kick), "naotoe", "straight", seeds[i::2], 0.0) for i in range(2)]
-    with mp.get_context("forkserver").Pool(2) as pool:
-        rows = [r for part in pool.map(kick_rows, jobs) for r in part]
+    rows = kick_rows_parallel(str(kick), "naotoe", "straight", seeds)
     d = np.array([r[0] for r in rows])
     return float(d.mean()), 100.0 * float(np.mean([r[2] for r in rows])), \
         float(np.mean([r[1] for r in rows]))

@@ -18,11 +18,10 @@ every time for the mean reward to be 75 (the issue's target).
 from __future__ import annotations
 
 import argparse
-import multiprocessing as mp
 
 import numpy as np
 
-from benchmarks.trained_kicks import kick_robot_task, kick_rows
+from benchmarks.trained_kicks import kick_robot_task, kick_rows_parallel
 from kicklab.rewards import MULTIDIR_WEIGHTS, fall_term
 
 FIRST_SEED = 900_000_000
@@ -81,10 +80,7 @@ def main() -> None:
     args = ap.parse_args()
     seeds = list(range(args.first_seed, args.first_seed + args.episodes))
     robot, _ = kick_robot_task(args.kick)
-    jobs = [(args.kick, robot, "straight", seeds[i::args.processes], 0.0)
-            for i in range(args.processes)]
-    with mp.get_context("forkserver").Pool(args.processes) as pool:
-        rows = [r for part in pool.map(kick_rows, jobs) for r in part]
+    rows = kick_rows_parallel(args.kick, robot, "straight", seeds, args.processes)
     distance = np.array([r[0] for r in rows])
     stable = np.array([r[3] for r in rows])
     fell = np.array([r[2] for r in rows], dtype=bool)

@@ -45,6 +45,14 @@ def kick_rows(args: tuple[str, str, str, list[int], float]) -> list[tuple]:
     return out
 
 
+def kick_rows_parallel(ref: str, robot: str, task: str, seeds: list[int], processes: int = 2,
+                       noise: float = 0.0) -> list[tuple]:
+    """``kick_rows`` of every seed, the seeds dealt round-robin to ``processes`` processes."""
+    jobs = [(ref, robot, task, seeds[i::processes], noise) for i in range(processes)]
+    with mp.get_context("forkserver").Pool(processes) as pool:
+        return [r for part in pool.map(kick_rows, jobs) for r in part]
+
+
 def kick_robot_task(ref: str) -> tuple[str, str]:
     """(robot, task) of a bundled kick or kick file; keyframe kicks are straight kicks."""
     kick = load_kick(ref)
@@ -63,10 +71,7 @@ def main() -> None:
     args = ap.parse_args()
     robot, task = kick_robot_task(args.kick)
     seeds = list(range(args.first_seed, args.first_seed + args.episodes))
-    jobs = [(args.kick, robot, task, seeds[i::args.processes], args.noise)
-            for i in range(args.processes)]
-    with mp.get_context("forkserver").Pool(args.processes) as pool:
-        rows = [r for part in pool.map(kick_rows, jobs) for r in part]
+    rows = kick_rows_parallel(args.kick, robot, task, seeds, args.processes, args.noise)
     d = np.array([r[0] for r in rows])
     reward = np.array([r[1] for r in rows])
     fell = np.array([r[2] for r in rows])

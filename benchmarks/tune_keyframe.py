@@ -223,15 +223,12 @@ def main() -> None:
             for s in args.substeps]
     params = {**PARAMS, **(REACH_PARAMS if args.reach else {}),
               **(ADAPT_PARAMS if args.adapt or args.only_adapt else {})}
+    given = from_toml(args.start) if args.start else {}
     start = {k: v[2] for k, v in params.items()}
-    if args.start:
-        start.update({k: v for k, v in from_toml(args.start).items() if k in params})
+    start.update({k: v for k, v in given.items() if k in params})
     fixed = {}
-    if args.only_adapt:  # the kick as it is; CMA-ES moves only the gains
-        fixed = {k: v for k, v in start.items() if k not in ADAPT_PARAMS}
-        if args.start:
-            fixed.update({k: v for k, v in from_toml(args.start).items()
-                          if k not in ADAPT_PARAMS})
+    if args.only_adapt:  # the kick as it is (--reach values included); CMA-ES moves the gains
+        fixed = {k: v for k, v in {**start, **given}.items() if k not in ADAPT_PARAMS}
         params = {k: v for k, v in params.items() if k in ADAPT_PARAMS}
     x0 = np.array([(start[k] - lo) / (hi - lo) for k, (lo, hi, _) in params.items()])
     es = cma.CMAEvolutionStrategy(x0, args.sigma, {"bounds": [0, 1], "seed": args.seed,

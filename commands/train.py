@@ -16,8 +16,6 @@ from kicklab.errors import KicklabError
 #: the profile used when --profile is not given, by (robot, task)
 DEFAULT_PROFILES = {("naotoe", "straight"): "straight", ("naotoe", "multidir"): "multidir",
                     ("nao", "straight"): "nao-straight", ("nao", "multidir"): "nao-multidir"}
-#: flags that may change on --resume (the budget); the rest are fixed by the run's profile
-RESUME_FLAGS = ("steps", "hours", "collect_during_update")
 
 
 def _view(stats, eta: float, started: float, name: str) -> Table:
@@ -83,18 +81,18 @@ def _open_run(resume, profile, multi_dir, robot, name, runs_dir, overrides, sett
 
     command = _command_line()
     if resume:
-        fixed = [k for k, v in overrides.items() if v is not None and k not in RESUME_FLAGS]
-        if fixed or profile or multi_dir or robot or name:
+        given = {k: v for k, v in overrides.items() if v is not None}
+        if any(k not in RESUMABLE for k in given) or profile or multi_dir or robot or name:
             raise KicklabError("--resume continues a run with its own profile; only --steps, "
-                               "--hours, --[no-]collect-during-update and --set may change")
+                               "--hours, --checkpoint-minutes, --[no-]collect-during-update "
+                               "and --set may change")
         locked = [k for k in settings if k not in RESUMABLE]
         if locked:
             raise KicklabError(f"--resume: --set {locked[0]} is fixed by the run; --set may "
                                f"change {', '.join(RESUMABLE)}")
         run = RunFolder.open(resume)
-        budget = {k: overrides[k] for k in RESUME_FLAGS if overrides[k] is not None}
-        if budget or settings:
-            run.update_profile(run.profile().with_overrides(**settings, **budget))
+        if given or settings:
+            run.update_profile(run.profile().with_overrides(**settings, **given))
         run.record_command(command)
         return run
     given = {k: v for k, v in overrides.items() if v is not None}  # flags win over --set
