@@ -2,7 +2,8 @@
 
 ``runs/<name>/`` holds ``profile.toml`` (resolved), ``command.txt``, ``seed``,
 ``metrics.csv`` (one row per update), ``curve.png``, ``train.log``,
-``checkpoints/latest.pt`` and the kick file ``kick.kick``.  Every write is
+``checkpoints/latest.pt``, the kick file ``kick.kick`` and, with the profile's
+``keep_kicks``, every checkpoint's kick as ``kicks/update-NNNNN.kick``.  Every write is
 atomic (``kicklab.atomic``), so a crash or a full disk leaves the previous
 checkpoint and kick intact.  Checkpoints hold tensors and plain numbers only
 and are read with ``torch.load(weights_only=True)``: nothing is unpickled.
@@ -15,6 +16,7 @@ import io
 import logging
 import math
 import os
+import shutil
 import time
 from dataclasses import dataclass
 from pathlib import Path
@@ -31,6 +33,7 @@ from kicklab.robot import get_robot
 
 CHECKPOINT = "checkpoints/latest.pt"
 KICK = "kick.kick"
+KEPT_KICKS = "kicks"
 RUN_FILES = ("profile.toml", "command.txt", "seed")
 #: metrics.csv columns that hold counts (written back as integers)
 COUNT_COLUMNS = ("update", "steps", "episodes", "rollout_steps", "dropped_episodes", "restarts")
@@ -198,6 +201,22 @@ class RunFolder:
                             "episodes": state.episodes, "wall_s": round(state.wall_s, 1),
                             **({} if stats is None else _finite(stats.row()))}}
         save_kick_file(self.kick_path, policy_state(model), meta, norm.stats())
+        if profile.keep_kicks:
+            self.keep_kick(state.update)
+
+    def keep_kick(self, update: int) -> Path:
+        """Copy the kick file to ``kicks/update-NNNNN.kick`` (atomically); its path."""
+        dest = self.path / KEPT_KICKS / f"update-{update:05d}.kick"
+        try:
+            dest.parent.mkdir(exist_ok=True)
+            atomic.write_with(dest, lambda tmp: shutil.copyfile(self.kick_path, tmp))
+        except OSError as e:
+            raise KicklabError(f"cannot keep kick file {dest}: {e.strerror or e}") from None
+        return dest
+
+    def kept_kicks(self) -> list[Path]:
+        """The kept checkpoint kicks, oldest update first."""
+        return sorted((self.path / KEPT_KICKS).glob("update-*.kick"))
 
     # --- metrics --------------------------------------------------------------------------
     def append_metrics(self, stats) -> None:

@@ -100,6 +100,11 @@ class Profile:
     """Seed of the policy initialisation and of the envs."""
     checkpoint_minutes: float = 10.0
     """Minutes between checkpoints (and kick files) of the run."""
+    keep_kicks: bool = True
+    """Also keep each checkpoint's kick file as ``kicks/update-NNNNN.kick`` in the run folder
+    (~110 kB each): a PPO policy's mean action moves with every update, so the deterministic
+    kick of one checkpoint can fall several points more often than the next; keeping them lets
+    ``benchmarks/select_kick.py`` pick one on monitoring seeds."""
     init: str = ""
     """A kick to start from (bundled name or ``.kick`` path); empty = a fresh network."""
     action_map: str = "centered"
@@ -312,7 +317,7 @@ def _toml_value(v: Any) -> str:
 RESUMABLE = ("learning_rate", "gamma", "gae_lambda", "n_steps", "nminibatches", "n_epochs",
              "clip_range", "ent_coef", "vf_coef", "max_grad_norm", "target_kl", "directions",
              "distances", "fall_weight", "fall_distance_credit", "accuracy_weight", "steps",
-             "hours", "checkpoint_minutes", "collect_during_update")
+             "hours", "checkpoint_minutes", "collect_during_update", "keep_kicks")
 
 
 def parse_settings(items: list[str] | tuple[str, ...]) -> dict[str, Any]:

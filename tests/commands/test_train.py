@@ -45,6 +45,15 @@ def test_quick_run_writes_the_run_folder(quick_run):
     assert "train --profile quick" in (quick_run / "command.txt").read_text()
 
 
+def test_checkpoint_kicks_are_kept(quick_run):
+    """With keep_kicks each checkpoint's kick is kept by update; the last is the run's kick."""
+    kept = RunFolder(quick_run).kept_kicks()
+    last = int(RunFolder(quick_run).metrics()[-1]["update"])
+    assert kept and kept[-1].name == f"update-{last:05d}.kick"
+    assert kept[-1].read_bytes() == (quick_run / "kick.kick").read_bytes()
+    assert load_kick(str(kept[-1]), "naotoe").robot == "naotoe"
+
+
 def test_steps_count_real_transitions(quick_run):
     """The step counter is the sum of the rollouts' real transitions and reaches the budget."""
     rows = RunFolder(quick_run).metrics()
