@@ -216,7 +216,12 @@ class RunFolder:
 
     def kept_kicks(self) -> list[Path]:
         """The kept checkpoint kicks, oldest update first."""
-        return sorted((self.path / KEPT_KICKS).glob("update-*.kick"))
+        by_update = {}
+        for path in (self.path / KEPT_KICKS).glob("update-*.kick"):
+            number = path.stem.removeprefix("update-")
+            if number.isdigit():
+                by_update[int(number)] = path
+        return [by_update[u] for u in sorted(by_update)]
 
     # --- metrics --------------------------------------------------------------------------
     def append_metrics(self, stats) -> None:

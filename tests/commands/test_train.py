@@ -54,6 +54,15 @@ def test_checkpoint_kicks_are_kept(quick_run):
     assert load_kick(str(kept[-1]), "naotoe").robot == "naotoe"
 
 
+def test_kept_kicks_sort_by_update_number(tmp_path):
+    """Kept kicks come in update order past 99,999 updates; other files are ignored."""
+    (tmp_path / "kicks").mkdir()
+    for name in ("update-100000.kick", "update-99999.kick", "update-00007.kick", "notes.kick"):
+        (tmp_path / "kicks" / name).write_bytes(b"")
+    names = [p.name for p in RunFolder(tmp_path).kept_kicks()]
+    assert names == ["update-00007.kick", "update-99999.kick", "update-100000.kick"]
+
+
 def test_steps_count_real_transitions(quick_run):
     """The step counter is the sum of the rollouts' real transitions and reaches the budget."""
     rows = RunFolder(quick_run).metrics()
