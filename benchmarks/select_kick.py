@@ -17,33 +17,20 @@ its monitoring figures owe part of their height to the pick.
 from __future__ import annotations
 
 import argparse
-import json
 import sys
 from pathlib import Path
 
-import numpy as np
-from safetensors import safe_open
-
-from benchmarks.trained_kicks import kick_robot_task, kick_rows_parallel
+from benchmarks.trained_kicks import kick_robot_task, kick_rows_parallel, summarise
+from kicklab.kickfile import read_kick_file
 from kicklab.runs import RunFolder
 
 MONITOR_SEED = 800_000_000
 
 
-def kick_metrics(path: Path) -> dict:
-    """The training counters a kick file carries (update, wall_s, ...)."""
-    with safe_open(str(path), framework="pt") as f:
-        return json.loads(f.metadata()["kicklab"]).get("metrics", {})
-
-
 def score(path: Path, seeds: list[int], processes: int) -> dict:
-    """Mean distance, median, p10, falls %, under-5-m %, mean reward of one kick on ``seeds``."""
+    """``trained_kicks.summarise`` of one kick on ``seeds``."""
     robot, task = kick_robot_task(str(path))
-    rows = kick_rows_parallel(str(path), robot, task, seeds, processes)
-    d = np.array([r[0] for r in rows])
-    return {"distance": d.mean(), "median": float(np.median(d)), "p10": np.percentile(d, 10),
-            "falls": 100 * np.mean([r[2] for r in rows]), "under5": 100 * np.mean(d < 5),
-            "reward": float(np.mean([r[1] for r in rows]))}
+    return summarise(kick_rows_parallel(str(path), robot, task, seeds, processes))
 
 
 def pick(scores: list[dict], max_falls: float) -> int | None:
@@ -71,7 +58,7 @@ def main() -> None:
     print("|---|---|---|---|---|---|---|---|---|")
     scores = []
     for path in kicks:
-        m, s = kick_metrics(path), score(path, seeds, args.processes)
+        m, s = read_kick_file(path)[1].get("metrics", {}), score(path, seeds, args.processes)
         scores.append(s)
         print(f"| {path.name} | {int(m.get('update', 0))} | {m.get('wall_s', 0) / 3600:.2f} "
               f"| {s['distance']:.2f} m | {s['median']:.2f} | {s['p10']:.2f} "

@@ -60,6 +60,15 @@ def kick_robot_task(ref: str) -> tuple[str, str]:
     return kick.robot, meta.get("task") or "straight"
 
 
+def summarise(rows: list[tuple]) -> dict[str, float]:
+    """Mean, median, p10 and max distance, falls %, under-5-m %, mean reward of ``kick_rows``."""
+    d = np.array([r[0] for r in rows])
+    return {"distance": float(d.mean()), "median": float(np.median(d)),
+            "p10": float(np.percentile(d, 10)), "max": float(d.max()),
+            "falls": 100 * float(np.mean([r[2] for r in rows])),
+            "under5": 100 * float(np.mean(d < 5)), "reward": float(np.mean([r[1] for r in rows]))}
+
+
 def main() -> None:
     """Print the kick's statistics."""
     ap = argparse.ArgumentParser(description=__doc__.split("\n")[0])
@@ -73,14 +82,14 @@ def main() -> None:
     seeds = list(range(args.first_seed, args.first_seed + args.episodes))
     rows = kick_rows_parallel(args.kick, robot, task, seeds, args.processes, args.noise)
     d = np.array([r[0] for r in rows])
-    reward = np.array([r[1] for r in rows])
     fell = np.array([r[2] for r in rows])
+    s = summarise(rows)
     print(f"kick {args.kick} ({robot}, {task}), {len(rows)} kicks, seeds {seeds[0]}..{seeds[-1]}, "
           f"action noise {args.noise:g}")
-    print(f"  distance: mean {d.mean():.2f} m, median {np.median(d):.2f}, "
-          f"p10 {np.percentile(d, 10):.2f}, max {d.max():.2f}")
-    print(f"  kicks under 5 m: {100 * np.mean(d < 5):.1f}%; falls: {100 * fell.mean():.1f}%")
-    print(f"  mean reward: {reward.mean():.2f}")
+    print(f"  distance: mean {s['distance']:.2f} m, median {s['median']:.2f}, "
+          f"p10 {s['p10']:.2f}, max {s['max']:.2f}")
+    print(f"  kicks under 5 m: {s['under5']:.1f}%; falls: {s['falls']:.1f}%")
+    print(f"  mean reward: {s['reward']:.2f}")
     print(f"  without a fall: mean distance {d[~fell].mean() if (~fell).any() else 0:.2f} m")
     if task == "multidir":
         print_aim(np.array([r[6:9] for r in rows]), d, fell)
