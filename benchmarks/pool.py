@@ -11,6 +11,10 @@ last update.  The ideal rate is the sum of the workers' single-env episode
 rates, measured first with ``workers`` processes each stepping one env with
 random actions near the start pose; the async pool's ratio to it is its
 efficiency.  Rollouts hold ``n_steps * envs`` transitions in every variant.
+Two rates: over the whole wall time (PPO's updates included, during which no
+variant collects), and over the time spent collecting rollouts only (kicklab:
+metrics.csv's ``collect_s``; SB3: rollout start to rollout end), which is the
+pool's own rate.
 """
 
 from __future__ import annotations
@@ -53,25 +57,32 @@ def ideal_rate(profile: Profile, workers: int, seconds: float) -> float:
         return float(sum(pool.map(_single_env_rate, jobs)))
 
 
-def run_pool(profile: Profile, mode: str, minutes: float) -> tuple[int, int, float]:
-    """(episodes, updates, last mean reward) of kicklab's PPO on the pool in ``mode``."""
+def run_pool(profile: Profile, mode: str, minutes: float) -> tuple[int, int, float, float]:
+    """(episodes, updates, last mean reward, seconds spent collecting) of kicklab's PPO on
+    the pool in ``mode``."""
     with tempfile.TemporaryDirectory() as root:
         p = profile.with_overrides(hours=minutes / 60.0, checkpoint_minutes=1e6)
         run = RunFolder.create(root, f"bench-{mode}", p, "benchmarks/pool.py")
         train_run(run, pool_mode=mode)
         rows = run.metrics()
     if not rows:
-        return 0, 0, float("nan")
-    return int(rows[-1]["episodes"]), int(rows[-1]["update"]), rows[-1]["mean_reward"]
+        return 0, 0, float("nan"), float("nan")
+    return (int(rows[-1]["episodes"]), int(rows[-1]["update"]), rows[-1]["mean_reward"],
+            sum(r["collect_s"] for r in rows))
 
 
 class _WallClock(BaseCallback):
-    """Counts finished episodes and updates; stops SB3's learn after a wall time."""
+    """Counts finished episodes, updates and the time spent collecting rollouts; stops SB3's
+    learn after a wall time."""
 
     def __init__(self, seconds: float) -> None:
         super().__init__()
         self.seconds, self.episodes, self.updates, self.rewards = seconds, 0, 0, []
-        self.t0 = time.monotonic()
+        self.t0 = self.t_rollout = time.monotonic()
+        self.collect_s = 0.0
+
+    def _on_rollout_start(self) -> None:
+        self.t_rollout = time.monotonic()
 
     def _on_step(self) -> bool:
         for info in self.locals["infos"]:
@@ -82,10 +93,12 @@ class _WallClock(BaseCallback):
 
     def _on_rollout_end(self) -> None:
         self.updates += 1
+        self.collect_s += time.monotonic() - self.t_rollout
 
 
-def run_subproc(profile: Profile, minutes: float) -> tuple[int, int, float]:
-    """(episodes, updates, mean reward of the last rollout) of SB3 PPO on SubprocVecEnv."""
+def run_subproc(profile: Profile, minutes: float) -> tuple[int, int, float, float]:
+    """(episodes, updates, mean reward of the last rollout, seconds spent collecting) of SB3
+    PPO on SubprocVecEnv."""
     fns = [functools.partial(pool_env, profile.env_kwargs(), i) for i in range(profile.envs)]
     venv = VecMonitor(SubprocVecEnv(fns, start_method="forkserver"))
     if profile.normalize_obs:
@@ -95,11 +108,13 @@ def run_subproc(profile: Profile, minutes: float) -> tuple[int, int, float]:
     model = PPO("MlpPolicy", venv, **kwargs)
     cb = _WallClock(minutes * 60.0)
     model.learn(total_timesteps=10 ** 9, callback=cb)
+    # the rollout the wall clock cut never reaches on_rollout_end: it is no update, but its
+    # episodes were counted, so its time counts as collecting
+    collect_s = cb.collect_s + (time.monotonic() - cb.t_rollout)
     venv.close()
-    # the rollout cut short by the wall clock is not an update
-    updates = max(0, cb.updates - 1)
     last = cb.rewards[-max(1, profile.rollout_steps // 18):]
-    return cb.episodes, updates, float(np.mean(last)) if last else float("nan")
+    return (cb.episodes, cb.updates, float(np.mean(last)) if last else float("nan"),
+            collect_s)
 
 
 def main() -> None:
@@ -119,18 +134,19 @@ def main() -> None:
     ideal = ideal_rate(base, args.workers, 30.0)
     print(f"profile {args.profile}, {args.minutes:g} min per row, {args.workers} workers; "
           f"ideal rate (sum of {args.workers} single-env rates) {ideal:.1f} episodes/s")
-    print("| envs | pool | episodes | episodes/s | of ideal | PPO updates | last mean reward |")
-    print("|---|---|---|---|---|---|---|")
+    print("| envs | pool | episodes | episodes/s | of ideal | collecting: episodes/s | of ideal "
+          "| PPO updates | last mean reward |")
+    print("|---|---|---|---|---|---|---|---|---|")
     for n in args.envs:
         p = base.with_overrides(envs=n)
         variants = {"async": ("kicklab async", lambda p=p: run_pool(p, "async", args.minutes)),
                     "sync": ("kicklab sync", lambda p=p: run_pool(p, "sync", args.minutes)),
                     "subproc": ("SB3 SubprocVecEnv", lambda p=p: run_subproc(p, args.minutes))}
         for label, fn in (variants[k] for k in args.pools):
-            episodes, updates, reward = fn()
-            rate = episodes / (args.minutes * 60.0)
-            print(f"| {n} | {label} | {episodes} | {rate:.1f} | {rate / ideal:.2f} | {updates} | "
-                  f"{reward:.3f} |", flush=True)
+            episodes, updates, reward, collect_s = fn()
+            rate, busy = episodes / (args.minutes * 60.0), episodes / max(collect_s, 1e-9)
+            print(f"| {n} | {label} | {episodes} | {rate:.1f} | {rate / ideal:.2f} | {busy:.1f} "
+                  f"| {busy / ideal:.2f} | {updates} | {reward:.3f} |", flush=True)
 
 
 if __name__ == "__main__":

@@ -225,32 +225,48 @@ class RunFolder:
 
     # --- metrics --------------------------------------------------------------------------
     def append_metrics(self, stats) -> None:
-        """Add one row to metrics.csv (header on the first)."""
+        """Add one row to metrics.csv (header on the first).  A row with columns the file
+        lacks (a run begun by an older kicklab) rewrites the file with them added, blank in
+        the old rows."""
         path = self.path / "metrics.csv"
         row = stats.row()
-        new = not path.exists()
+        header = self._metrics_header(path)
+        if header and not set(row) <= set(header):
+            self._write_metrics(self.metrics(), header + [k for k in row if k not in header])
+            header = self._metrics_header(path)
         with open(path, "a", newline="") as fh:
-            w = csv.DictWriter(fh, fieldnames=list(row))
-            if new:
+            w = csv.DictWriter(fh, fieldnames=header or list(row), restval="")
+            if not header:
                 w.writeheader()
             w.writerow(row)
             fh.flush()
 
+    @staticmethod
+    def _metrics_header(path: Path) -> list[str]:
+        if not path.exists():
+            return []
+        with open(path, newline="") as fh:
+            return next(csv.reader(fh), [])
+
     def metrics(self) -> list[dict[str, float]]:
-        """The rows of metrics.csv as floats."""
+        """The rows of metrics.csv as floats (a blank cell is NaN)."""
         path = self.path / "metrics.csv"
         if not path.exists():
             return []
         with open(path, newline="") as fh:
-            return [{k: float(v) for k, v in r.items()} for r in csv.DictReader(fh)]
+            return [{k: float(v) if v != "" else math.nan for k, v in r.items()}
+                    for r in csv.DictReader(fh)]
 
     def truncate_metrics(self, update: int) -> None:
         """Drop rows after ``update`` (they were logged after the checkpoint resumed from)."""
         rows = [r for r in self.metrics() if r["update"] <= update]
-        if not rows:
-            return
+        if rows:
+            self._write_metrics(rows, list(rows[0]))
+
+    def _write_metrics(self, rows: list[dict[str, float]], header: list[str]) -> None:
+        """Replace metrics.csv atomically with ``rows`` under ``header`` (missing cells blank)."""
         buf = io.StringIO()
-        w = csv.DictWriter(buf, fieldnames=list(rows[0]))
+        w = csv.DictWriter(buf, fieldnames=header, restval="")
         w.writeheader()
         for r in rows:
             w.writerow({k: (int(v) if k in COUNT_COLUMNS else v) for k, v in r.items()})

@@ -78,6 +78,8 @@ class UpdateStats:
     dropped_episodes: int
     restarts: int
     losses: dict[str, float] = field(default_factory=dict)
+    collect_s: float = math.nan  # wall time the pool took to collect this update's rollout
+    update_s: float = math.nan  # wall time of the advantages, PPO's update and the actor sync
 
     def row(self) -> dict[str, float]:
         """Flat dict for the CSV."""
@@ -318,25 +320,28 @@ def _loop(run, profile, pool, model, norm, state: Checkpoint, stop, on_update, l
     finishing = threading.Event()
     actor = Actor(model, norm, lambda: stop() or finishing.is_set())
     with ThreadPoolExecutor(1, thread_name_prefix="collect") as collector:
-        pending = collector.submit(pool.collect, actor, profile.rollout_steps)
+        pending = collector.submit(_timed_collect, pool, actor, profile.rollout_steps)
         while not budget.done(state.steps, time.monotonic() - t0) and not stop():
             try:
-                episodes = pending.result()  # collect
+                episodes, collect_s = pending.result()  # collect
             except Interrupted:
                 break
+            t_update = time.monotonic()
             norm.update(episodes)
             buffer = episodes_to_buffer(model, episodes)  # advantages
             state.steps += buffer.buffer_size
             state.episodes += len(episodes)
             if profile.collect_during_update:  # next rollout, by the policy before this update
-                pending = collector.submit(pool.collect, actor, profile.rollout_steps)
+                pending = collector.submit(_timed_collect, pool, actor, profile.rollout_steps)
             losses = update(model, buffer, state.steps, profile.steps or state.steps)  # update
             actor.sync(model, norm)
+            update_s = time.monotonic() - t_update
             if not profile.collect_during_update:
-                pending = collector.submit(pool.collect, actor, profile.rollout_steps)
+                pending = collector.submit(_timed_collect, pool, actor, profile.rollout_steps)
             state.update += 1
             state.wall_s = time.monotonic() - t0
             stats = _stats(state, episodes, pool, losses, buffer.buffer_size)
+            stats.collect_s, stats.update_s = collect_s, update_s
             run.append_metrics(stats)  # log
             log.info("update %d: %s", stats.update, stats.row())
             if on_update:
@@ -353,6 +358,13 @@ def _loop(run, profile, pool, model, norm, state: Checkpoint, stop, on_update, l
     log.info("%s after %d updates, %d steps", "stopped" if interrupted else "finished",
              state.update, state.steps)
     return TrainResult(run, stats, interrupted)
+
+
+def _timed_collect(pool: EnvPool, actor: Actor, min_steps: int) -> tuple[list[Episode], float]:
+    """``pool.collect`` and the wall time it took."""
+    t = time.monotonic()
+    episodes = pool.collect(actor, min_steps)
+    return episodes, time.monotonic() - t
 
 
 def _stats(state: Checkpoint, episodes: list[Episode], pool: EnvPool, losses: dict,

@@ -130,3 +130,40 @@ def test_straight_kick_opened_for_multidir_ignores_the_task_inputs(env):
     assert norm.rms.mean[-2] == pytest.approx(0.0)
     assert norm.rms.var[-2] == pytest.approx(math.radians(90.0) ** 2 / 12)
     assert norm.rms.mean[-1] == pytest.approx(0.65)
+
+
+def test_each_update_times_its_collection_and_update(tmp_path):
+    """Every metrics row holds the rollout's collection time and the update's time, both
+    positive and together within the wall time between updates."""
+    from kicklab.runs import RunFolder
+    from kicklab.training import train_run
+
+    p = load_profile("quick").with_overrides(steps=300)
+    run = RunFolder.create(tmp_path, "r", p, "test")
+    train_run(run)
+    rows = run.metrics()
+    walls = [0.0] + [r["wall_s"] for r in rows]
+    for r, before in zip(rows, walls):
+        assert r["collect_s"] > 0 and r["update_s"] > 0
+        assert r["collect_s"] + r["update_s"] <= r["wall_s"] - before + 0.05
+
+
+def test_metrics_of_an_older_run_gain_the_new_columns(tmp_path):
+    """Appending a row with columns an older metrics.csv lacks keeps the old rows' values and
+    leaves their new cells blank (read as NaN)."""
+    import math
+
+    from kicklab.runs import RunFolder
+    from kicklab.training import UpdateStats
+
+    run = RunFolder.create(tmp_path, "r", load_profile("quick"), "test")
+    old = UpdateStats(1, 100, 5, 2.0, 2.5, 0.5, 1.0, 0.0, 100, 0, 0).row()
+    del old["collect_s"], old["update_s"]
+    header = ",".join(old) + "\n"
+    (run.path / "metrics.csv").write_text(header + ",".join(str(v) for v in old.values()) + "\n")
+    run.append_metrics(UpdateStats(2, 200, 9, 4.0, 2.2, 0.7, 1.5, 0.0, 100, 0, 0,
+                                   collect_s=1.5, update_s=0.4))
+    rows = run.metrics()
+    assert [r["update"] for r in rows] == [1, 2] and rows[0]["mean_distance"] == 1.0
+    assert math.isnan(rows[0]["collect_s"]) and rows[1]["collect_s"] == 1.5
+    assert rows[1]["update_s"] == 0.4
