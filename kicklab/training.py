@@ -192,7 +192,11 @@ class Actor:
             raise Interrupted
         with self.lock, torch.no_grad():
             nobs = self.norm(obs)
-            actions, _, log_prob = self.policy(torch.as_tensor(nobs))
+            # the action distribution only: the policy's forward() would also run the value
+            # net, whose output the update recomputes anyway (half the learner's cost per call)
+            dist = self.policy.get_distribution(torch.as_tensor(nobs))
+            actions = dist.get_actions()
+            log_prob = dist.log_prob(actions)
         return actions.numpy(), {"nobs": nobs, "log_prob": log_prob.numpy()}
 
     def sync(self, model: PPO, norm: Normaliser) -> None:
