@@ -14,7 +14,9 @@ efficiency.  Rollouts hold ``n_steps * envs`` transitions in every variant.
 Two rates: over the whole wall time (PPO's updates included, during which no
 variant collects), and over the time spent collecting rollouts only (kicklab:
 metrics.csv's ``collect_s``; SB3: rollout start to rollout end), which is the
-pool's own rate.
+pool's own rate.  Back-to-back measurements of the ideal rate on this machine
+differed by up to a third, so it is measured before and after every row and
+each row's ratios use the mean of the two.
 """
 
 from __future__ import annotations
@@ -24,6 +26,7 @@ import functools
 import multiprocessing as mp
 import tempfile
 import time
+from typing import NamedTuple
 
 import numpy as np
 from stable_baselines3 import PPO
@@ -57,18 +60,27 @@ def ideal_rate(profile: Profile, workers: int, seconds: float) -> float:
         return float(sum(pool.map(_single_env_rate, jobs)))
 
 
-def run_pool(profile: Profile, mode: str, minutes: float) -> tuple[int, int, float, float]:
-    """(episodes, updates, last mean reward, seconds spent collecting) of kicklab's PPO on
-    the pool in ``mode``."""
+class Row(NamedTuple):
+    """One variant's run: what it did in its wall time."""
+
+    episodes: int
+    updates: int
+    reward: float  # mean reward of the last update's episodes
+    collect_s: float  # seconds spent collecting rollouts
+    wall_s: float  # seconds from the first rollout's start to the end of the last update
+
+
+def run_pool(profile: Profile, mode: str, minutes: float) -> Row:
+    """kicklab's PPO on the pool in ``mode`` (its wall time includes the workers' start)."""
     with tempfile.TemporaryDirectory() as root:
         p = profile.with_overrides(hours=minutes / 60.0, checkpoint_minutes=1e6)
         run = RunFolder.create(root, f"bench-{mode}", p, "benchmarks/pool.py")
         train_run(run, pool_mode=mode)
         rows = run.metrics()
     if not rows:
-        return 0, 0, float("nan"), float("nan")
-    return (int(rows[-1]["episodes"]), int(rows[-1]["update"]), rows[-1]["mean_reward"],
-            sum(r["collect_s"] for r in rows))
+        return Row(0, 0, float("nan"), float("nan"), float("nan"))
+    return Row(int(rows[-1]["episodes"]), int(rows[-1]["update"]), rows[-1]["mean_reward"],
+               sum(r["collect_s"] for r in rows), rows[-1]["wall_s"])
 
 
 class _WallClock(BaseCallback):
@@ -96,9 +108,8 @@ class _WallClock(BaseCallback):
         self.collect_s += time.monotonic() - self.t_rollout
 
 
-def run_subproc(profile: Profile, minutes: float) -> tuple[int, int, float, float]:
-    """(episodes, updates, mean reward of the last rollout, seconds spent collecting) of SB3
-    PPO on SubprocVecEnv."""
+def run_subproc(profile: Profile, minutes: float) -> Row:
+    """SB3 PPO on SubprocVecEnv (its wall time is ``learn``'s: the envs were built before)."""
     fns = [functools.partial(pool_env, profile.env_kwargs(), i) for i in range(profile.envs)]
     venv = VecMonitor(SubprocVecEnv(fns, start_method="forkserver"))
     if profile.normalize_obs:
@@ -110,11 +121,11 @@ def run_subproc(profile: Profile, minutes: float) -> tuple[int, int, float, floa
     model.learn(total_timesteps=10 ** 9, callback=cb)
     # the rollout the wall clock cut never reaches on_rollout_end: it is no update, but its
     # episodes were counted, so its time counts as collecting
-    collect_s = cb.collect_s + (time.monotonic() - cb.t_rollout)
+    end = time.monotonic()
     venv.close()
     last = cb.rewards[-max(1, profile.rollout_steps // 18):]
-    return (cb.episodes, cb.updates, float(np.mean(last)) if last else float("nan"),
-            collect_s)
+    return Row(cb.episodes, cb.updates, float(np.mean(last)) if last else float("nan"),
+               cb.collect_s + (end - cb.t_rollout), end - cb.t0)
 
 
 def main() -> None:
@@ -125,28 +136,35 @@ def main() -> None:
     ap.add_argument("--workers", type=int, default=2)
     ap.add_argument("--profile", default="straight")
     ap.add_argument("--n-steps", type=int, default=None, help="override the profile's n_steps")
+    ap.add_argument("--ideal-seconds", type=float, default=30.0,
+                    help="length of each ideal-rate measurement")
     ap.add_argument("--pools", nargs="+", default=["async", "sync", "subproc"],
                     choices=["async", "sync", "subproc"])
     args = ap.parse_args()
     # no --init: cloning a start kick would take part of each row's wall time
     base = load_profile(args.profile).with_overrides(workers=args.workers, n_steps=args.n_steps,
                                                      init="")
-    ideal = ideal_rate(base, args.workers, 30.0)
     print(f"profile {args.profile}, {args.minutes:g} min per row, {args.workers} workers; "
-          f"ideal rate (sum of {args.workers} single-env rates) {ideal:.1f} episodes/s")
-    print("| envs | pool | episodes | episodes/s | of ideal | collecting: episodes/s | of ideal "
-          "| PPO updates | last mean reward |")
-    print("|---|---|---|---|---|---|---|---|---|")
+          f"ideal rate = sum of {args.workers} single-env rates, measured before and after each "
+          f"row (the machine's speed drifts)")
+    print("| envs | pool | episodes | episodes/s | ideal before, after | of ideal "
+          "| collecting: episodes/s | of ideal | PPO updates | last mean reward |")
+    print("|---|---|---|---|---|---|---|---|---|---|")
+    ideal = ideal_rate(base, args.workers, args.ideal_seconds)
     for n in args.envs:
         p = base.with_overrides(envs=n)
         variants = {"async": ("kicklab async", lambda p=p: run_pool(p, "async", args.minutes)),
                     "sync": ("kicklab sync", lambda p=p: run_pool(p, "sync", args.minutes)),
                     "subproc": ("SB3 SubprocVecEnv", lambda p=p: run_subproc(p, args.minutes))}
         for label, fn in (variants[k] for k in args.pools):
-            episodes, updates, reward, collect_s = fn()
-            rate, busy = episodes / (args.minutes * 60.0), episodes / max(collect_s, 1e-9)
-            print(f"| {n} | {label} | {episodes} | {rate:.1f} | {rate / ideal:.2f} | {busy:.1f} "
-                  f"| {busy / ideal:.2f} | {updates} | {reward:.3f} |", flush=True)
+            r = fn()
+            after = ideal_rate(base, args.workers, args.ideal_seconds)
+            both = (ideal + after) / 2
+            rate, busy = r.episodes / max(r.wall_s, 1e-9), r.episodes / max(r.collect_s, 1e-9)
+            print(f"| {n} | {label} | {r.episodes} | {rate:.1f} | {ideal:.1f}, {after:.1f} "
+                  f"| {rate / both:.2f} | {busy:.1f} | {busy / both:.2f} | {r.updates} "
+                  f"| {r.reward:.3f} |", flush=True)
+            ideal = after
 
 
 if __name__ == "__main__":
