@@ -323,7 +323,10 @@ def _loop(run, profile, pool, model, norm, state: Checkpoint, stop, on_update, l
     t0, last_ckpt, stats = time.monotonic() - state.wall_s, time.monotonic(), None
     finishing = threading.Event()
     actor = Actor(model, norm, lambda: stop() or finishing.is_set())
-    with ThreadPoolExecutor(1, thread_name_prefix="collect") as collector:
+    # the thread count is per thread for OpenMP: a new thread starts with one per core, and the
+    # collector's policy calls then ran 5x slower, spin-waiting against the workers
+    with ThreadPoolExecutor(1, thread_name_prefix="collect", initializer=torch.set_num_threads,
+                            initargs=(LEARNER_THREADS,)) as collector:
         pending = collector.submit(_timed_collect, pool, actor, profile.rollout_steps)
         while not budget.done(state.steps, time.monotonic() - t0) and not stop():
             try:
