@@ -323,8 +323,8 @@ def _loop(run, profile, pool, model, norm, state: Checkpoint, stop, on_update, l
     t0, last_ckpt, stats = time.monotonic() - state.wall_s, time.monotonic(), None
     finishing = threading.Event()
     actor = Actor(model, norm, lambda: stop() or finishing.is_set())
-    # the thread count is per thread for OpenMP: a new thread starts with one per core, and the
-    # collector's policy calls then ran 5x slower, spin-waiting against the workers
+    # the collector thread sets torch's thread count itself: without that its policy calls ran
+    # ~5x slower (258 vs 50 us a forward pass) though torch.get_num_threads() said 1 there
     with ThreadPoolExecutor(1, thread_name_prefix="collect", initializer=torch.set_num_threads,
                             initargs=(LEARNER_THREADS,)) as collector:
         pending = collector.submit(_timed_collect, pool, actor, profile.rollout_steps)
