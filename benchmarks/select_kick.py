@@ -37,7 +37,8 @@ def score(path: Path, seeds: list[int], processes: int) -> dict:
 
 def pick(scores: list[dict], max_falls: float) -> int | None:
     """Index of the highest mean reward among the scores with falls <= max_falls; None if none."""
-    ok = [i for i, s in enumerate(scores) if s["falls"] <= max_falls]
+    # falls are 100 * k / n: 21 of 300 is 7.000000000000001, which is 7%
+    ok = [i for i, s in enumerate(scores) if s["falls"] <= max_falls + 1e-9]
     return max(ok, key=lambda i: scores[i]["reward"]) if ok else None
 
 

@@ -20,3 +20,8 @@ def test_pick_is_the_best_reward_within_the_falls_bound():
 def test_no_pick_when_every_kick_falls_too_often():
     """No kick within the bound gives no pick."""
     assert pick([_s(4.0, 9.0), _s(4.5, 12.0)], 7.0) is None
+
+
+def test_a_kick_exactly_at_the_bound_is_within_it():
+    """21 falls in 300 kicks (7%, 7.000000000000001 in floating point) is within a 7% bound."""
+    assert pick([_s(1.9, 100 * 21 / 300), _s(1.8, 9.7)], 7.0) == 0
