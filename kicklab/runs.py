@@ -232,8 +232,8 @@ class RunFolder:
         row = stats.row()
         header = self._metrics_header(path)
         if header and not set(row) <= set(header):
-            self._write_metrics(self.metrics(), header + [k for k in row if k not in header])
-            header = self._metrics_header(path)
+            header = header + [k for k in row if k not in header]
+            self._write_metrics(self.metrics(), header)
         with open(path, "a", newline="") as fh:
             w = csv.DictWriter(fh, fieldnames=header or list(row), restval="")
             if not header:

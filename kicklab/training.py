@@ -347,8 +347,7 @@ def _loop(run, profile, pool, model, norm, state: Checkpoint, stop, on_update, l
                 pending = collector.submit(_timed_collect, pool, actor, profile.rollout_steps)
             state.update += 1
             state.wall_s = time.monotonic() - t0
-            stats = _stats(state, episodes, pool, losses, buffer.buffer_size)
-            stats.collect_s, stats.update_s = collect_s, update_s
+            stats = _stats(state, episodes, pool, losses, buffer.buffer_size, collect_s, update_s)
             run.append_metrics(stats)  # log
             log.info("update %d: %s", stats.update, stats.row())
             if on_update:
@@ -375,10 +374,10 @@ def _timed_collect(pool: EnvPool, actor: Actor, min_steps: int) -> tuple[list[Ep
 
 
 def _stats(state: Checkpoint, episodes: list[Episode], pool: EnvPool, losses: dict,
-           rollout: int) -> UpdateStats:
+           rollout: int, collect_s: float, update_s: float) -> UpdateStats:
     reward, distance, falls = episode_summary(episodes)
     pool_stats = pool.stats()
     return UpdateStats(state.update, state.steps, state.episodes, state.wall_s,
                        state.episodes / max(state.wall_s, 1e-9), reward, distance, falls, rollout,
                        int(pool_stats.get("dropped_episodes", 0)),
-                       int(pool_stats.get("restarts", 0)), losses)
+                       int(pool_stats.get("restarts", 0)), losses, collect_s, update_s)
