@@ -1,25 +1,30 @@
 """Async env pool: worker processes that each own several envs.
 
 The learner takes whichever envs are ready, computes their actions in one batched policy
-call and sends each action back; a worker steps its envs in the order their actions
-arrive and reports each result as soon as it is done. Per-env trajectories live in the
-pool, so a rollout is made of real, complete episodes only: no dummy observations, no
-ignored actions, no stale observations. ``mode="sync"`` is the lockstep twin (every env
-acts each round, like SB3's ``SubprocVecEnv``); for a deterministic policy both modes
-give every env the same sequence of episodes.
+call and sends each worker its rows in one message.  A worker steps those envs, resets
+at once every env whose episode ended, and answers with one message holding all of it.
+So the learner wakes once per worker batch rather than once per env step, and a worker's
+envs stay together in one policy call: on a machine where the learner shares the cores
+with the workers, every wake-up and every call is taken from the workers (BENCHMARKS.md).
+Per-env trajectories live in the pool, so a rollout is made of real, complete episodes
+only: no dummy observations, no ignored actions, no stale observations. ``mode="sync"``
+is the lockstep twin (every env acts each round, like SB3's ``SubprocVecEnv``); for a
+deterministic policy both modes give every env the same sequence of episodes.
 
 Protocol (tuples over one duplex pipe per worker)::
 
     worker -> pool   ("ready", observation_space, action_space)   once, envs built
-                     ("reset", env_id, obs)                       an episode starts
-                     ("step", env_id, obs, reward, terminated, truncated, info)
+                     ("steps", steps, resets)                     the worker's envs moved:
+                         steps:  [(env_id, obs, reward, terminated, truncated, info), ...]
+                                 one per env of the last "act" (none at the start)
+                         resets: [(env_id, first_obs), ...] the envs that (re)started
                      ("error", env_id, formatted_traceback)       then the worker exits
     pool -> worker   ("act", env_ids, actions)                    one row per env id
                      ("close",)
 
 Each env of the pool is in one of the ``EnvState`` states; a message that does not fit
 the state of its env is a protocol error and raises. Messages are plain pickles sent as
-bytes, and each side waits on a selector it keeps (``Connection.send``/``poll`` and
+bytes, and the pool waits on a selector it keeps (``Connection.send``/``poll`` and
 ``connection.wait`` build a pickler or a selector per call, which costs as much as a
 physics step of a small env).
 """
@@ -135,55 +140,53 @@ class _EnvFailure(Exception):
 
 
 class _WorkerLoop:
-    """A worker: builds its envs, resets them, steps them as actions arrive.
-
-    Actions waiting in the pipe go before resets, so a reset (the slow part of an
-    episode) never delays an env whose action has already arrived."""
+    """A worker: builds and resets its envs, then answers each batch of actions with one
+    message: the results of the steps, and the first observation of every env whose episode
+    ended in the batch, reset at once.  So the pool wakes once per batch, and a worker's envs
+    stay in one batch (the learner computes their actions in one call)."""
 
     def __init__(self, conn: Connection, env_fn: EnvFn, env_ids: list[int],
                  seeds: list[int]) -> None:
         self.conn, self.env_fn = conn, env_fn
         self.envs: dict[int, gym.Env] = {}
-        self.resets: deque[tuple[int, int | None]] = deque(zip(env_ids, seeds))
+        self.env_ids, self.seeds = env_ids, seeds
         self.handlers = {"act": self._act, "close": self._close}
         self.running = True
-        self.selector = selectors.DefaultSelector()
-        self.selector.register(conn, selectors.EVENT_READ)
 
     def run(self) -> None:
         """Serve the pool until it says close (or goes away)."""
         try:
-            self._build([env_id for env_id, _ in self.resets])
+            self._build()
+            _send(self.conn, ("steps", [], [self._reset(i, s)
+                                            for i, s in zip(self.env_ids, self.seeds)]))
             while self.running:
-                if self.resets and not self.selector.select(0):
-                    self._reset(*self.resets.popleft())
-                else:
-                    message = _recv(self.conn)
-                    self.handlers[message[0]](*message[1:])
+                message = _recv(self.conn)
+                self.handlers[message[0]](*message[1:])
         except _EnvFailure as failure:
             _send(self.conn, ("error", failure.env_id, failure.text))
         finally:
             self._close()
 
-    def _build(self, env_ids: list[int]) -> None:
-        for env_id in env_ids:
+    def _build(self) -> None:
+        for env_id in self.env_ids:
             self.envs[env_id] = _guarded(env_id, self.env_fn, env_id)
         _limit_torch_threads()
-        first = self.envs[env_ids[0]]
+        first = self.envs[self.env_ids[0]]
         _send(self.conn, ("ready", first.observation_space, first.action_space))
 
-    def _reset(self, env_id: int, seed: int | None) -> None:
+    def _reset(self, env_id: int, seed: int | None) -> tuple[int, np.ndarray]:
         obs, _ = _guarded(env_id, self.envs[env_id].reset, seed=seed)
-        _send(self.conn, ("reset", env_id, obs))
+        return env_id, obs
 
     def _act(self, env_ids: list[int], actions: np.ndarray) -> None:
+        rows, ended = [], []
         for env_id, action in zip(env_ids, actions):
             obs, reward, terminated, truncated, info = _guarded(
                 env_id, self.envs[env_id].step, action)
-            _send(self.conn, ("step", env_id, obs, float(reward), bool(terminated),
-                              bool(truncated), info))
+            rows.append((env_id, obs, float(reward), bool(terminated), bool(truncated), info))
             if terminated or truncated:
-                self.resets.append((env_id, None))
+                ended.append(env_id)
+        _send(self.conn, ("steps", rows, [self._reset(env_id, None) for env_id in ended]))
 
     def _close(self) -> None:
         self.running = False
@@ -296,8 +299,8 @@ class EnvPool:
         self._restart_counts = [0] * workers
         self._waiting: dict[int, None] = {}  # env ids in WAITING_ACTION, in arrival order
         self._done: deque[Episode] = deque()
-        self._handlers = {"ready": self._on_ready, "reset": self._on_reset,
-                          "step": self._on_step, "error": self._on_error}
+        self._handlers = {"ready": self._on_ready,
+                          "steps": self._on_steps, "error": self._on_error}
         self._closed = False
         try:
             for w in range(workers):
@@ -454,12 +457,18 @@ class EnvPool:
         if self.observation_space is None and w == 0:
             self.observation_space, self.action_space = observation_space, action_space
 
-    def _on_reset(self, w: int, env_id: int, obs: np.ndarray) -> None:
+    def _on_reset(self, env_id: int, obs: np.ndarray) -> None:
         slot = self._expect(env_id, EnvState.RESETTING)
         slot.obs, slot.state = obs, EnvState.WAITING_ACTION
         self._waiting[env_id] = None
 
-    def _on_step(self, w: int, env_id: int, obs: np.ndarray, reward: float,
+    def _on_steps(self, w: int, rows: list[tuple], resets: list[tuple]) -> None:
+        for row in rows:
+            self._on_step(*row)
+        for env_id, obs in resets:
+            self._on_reset(env_id, obs)
+
+    def _on_step(self, env_id: int, obs: np.ndarray, reward: float,
                  terminated: bool, truncated: bool, info: dict) -> None:
         slot = self._expect(env_id, EnvState.STEPPING)
         slot.traj.rewards.append(reward)

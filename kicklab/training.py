@@ -44,7 +44,12 @@ from stable_baselines3.common.running_mean_std import RunningMeanStd
 from stable_baselines3.common.vec_env import VecEnv
 
 from kicklab.env import make_env
-from kicklab.kickfile import OBS_CLIP, OBS_EPS  # one normalisation for training and kick files
+from kicklab.kickfile import (  # OBS_*: one normalisation for training and kick files
+    OBS_CLIP,
+    OBS_EPS,
+    policy_state,
+)
+from kicklab.mlp import NumpyMLP, gaussian_log_prob
 from kicklab.pool import EnvPool, Episode
 from kicklab.profiles import Profile
 from kicklab.runs import Checkpoint, RunFolder
@@ -176,33 +181,39 @@ class Normaliser:
 
 
 class Actor:
-    """The behaviour policy the pool acts with: a copy of the learner's policy and normaliser,
-    replaced under a lock after each update, so that collection can run while PPO updates."""
+    """The behaviour policy the pool acts with: a numpy copy of the learner's actor network,
+    its log std and the normaliser, replaced under a lock after each update, so that
+    collection can run while PPO updates.  The noise comes from torch's RNG, which
+    checkpoints save."""
 
     def __init__(self, model: PPO, norm: Normaliser, stop: Callable[[], bool]) -> None:
-        self.policy = copy.deepcopy(model.policy)
-        self.policy.set_training_mode(False)
         self.norm = copy.deepcopy(norm)
         self.stop = stop
         self.lock = threading.Lock()
+        self._load(model)
+
+    def _load(self, model: PPO) -> None:
+        tensors = policy_state(model)
+        self.mean_net = NumpyMLP.actor(tensors)
+        self.log_std = tensors["log_std"].numpy().astype(np.float64)
+        self.std = np.exp(self.log_std)
 
     def __call__(self, obs: np.ndarray) -> tuple[np.ndarray, dict[str, np.ndarray]]:
         """Sample actions for a batch of ready envs; keep what PPO needs for them."""
         if self.stop():
             raise Interrupted
-        with self.lock, torch.no_grad():
+        with self.lock:
             nobs = self.norm(obs)
-            # the action distribution only: the policy's forward() would also run the value
-            # net, whose output the update recomputes anyway (half the learner's cost per call)
-            dist = self.policy.get_distribution(torch.as_tensor(nobs))
-            actions = dist.get_actions()
-            log_prob = dist.log_prob(actions)
-        return actions.numpy(), {"nobs": nobs, "log_prob": log_prob.numpy()}
+            mean = self.mean_net(nobs)
+            noise = torch.randn(mean.shape, dtype=torch.float64).numpy()
+            actions = (mean + self.std * noise).astype(np.float32)
+            log_prob = gaussian_log_prob(actions, mean, self.log_std).astype(np.float32)
+        return actions, {"nobs": nobs, "log_prob": log_prob}
 
     def sync(self, model: PPO, norm: Normaliser) -> None:
         """Act with the learner's current weights and normaliser from now on."""
         with self.lock:
-            self.policy.load_state_dict(model.policy.state_dict())
+            self._load(model)
             self.norm.rms.mean = norm.rms.mean.copy()
             self.norm.rms.var = norm.rms.var.copy()
 

@@ -321,3 +321,32 @@ def test_real_kick_env_same_first_episodes_in_both_modes():
         assert np.array_equal(a.obs, s.obs) and np.array_equal(a.rewards, s.rewards)
         assert np.array_equal(a.final_obs, s.final_obs)
         assert a.info["distance"] == s.info["distance"]
+
+
+def test_a_worker_answers_each_batch_of_actions_in_one_message():
+    """A worker replies to one "act" with one message: a step row per env acted on, and the
+    first observation of every env whose episode ended in it."""
+    import multiprocessing as mp
+    import threading
+
+    from kicklab.pool import _recv, _send, _WorkerLoop
+
+    ours, theirs = mp.Pipe(duplex=True)
+    ids = [3, 4, 5]
+    loop = _WorkerLoop(theirs, counting_env, ids, [SEED + i for i in ids])
+    thread = threading.Thread(target=loop.run, daemon=True)
+    thread.start()
+    assert _recv(ours)[0] == "ready"
+    kind, steps, resets = _recv(ours)
+    assert (kind, steps, [env_id for env_id, _ in resets]) == ("steps", [], ids)
+    lengths = {env_id: int(obs[2]) for env_id, obs in resets}
+    for t in range(1, 8):
+        active = [i for i in ids if lengths[i] >= t]
+        _send(ours, ("act", active, np.zeros((len(active), 2), np.float32)))
+        kind, steps, resets = _recv(ours)
+        assert [row[0] for row in steps] == active
+        assert [env_id for env_id, _ in resets] == [i for i in active if lengths[i] == t]
+        assert not ours.poll(0.05)  # nothing more for this batch
+    _send(ours, ("close",))
+    thread.join(5)
+    assert not thread.is_alive()
