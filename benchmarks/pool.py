@@ -11,6 +11,9 @@ last update.  The ideal rate is the sum of the workers' single-env episode
 rates, measured first with ``workers`` processes each stepping one env with
 random actions near the start pose; the async pool's ratio to it is its
 efficiency.  Rollouts hold ``n_steps * envs`` transitions in every variant.
+``--init KICK`` starts every variant from a trained kick file's weights (and normaliser),
+as resumed training runs do: there PPO's ``target_kl`` ends most updates after a few
+minibatches, where a fresh network runs all its epochs.
 Two rates: over the whole wall time (PPO's updates included, during which no
 variant collects), and over the time spent collecting rollouts only (kicklab:
 metrics.csv's ``collect_s``; SB3: rollout start to rollout end), which is the
@@ -24,6 +27,7 @@ from __future__ import annotations
 import argparse
 import functools
 import multiprocessing as mp
+import sys
 import tempfile
 import time
 from typing import NamedTuple
@@ -34,8 +38,10 @@ from stable_baselines3.common.callbacks import BaseCallback
 from stable_baselines3.common.vec_env import SubprocVecEnv, VecMonitor, VecNormalize
 
 from kicklab.env import make_env
+from kicklab.errors import KicklabError
+from kicklab.kickfile import load_policy_state
 from kicklab.profiles import Profile, load_profile
-from kicklab.runs import RunFolder
+from kicklab.runs import RunFolder, check_init, kick_ref
 from kicklab.training import pool_env, ppo_kwargs, train_run
 
 
@@ -117,6 +123,8 @@ def run_subproc(profile: Profile, minutes: float) -> Row:
     venv.seed(profile.seed)
     kwargs = {**ppo_kwargs(profile, profile.seed), "n_steps": profile.n_steps}  # SB3: per env
     model = PPO("MlpPolicy", venv, **kwargs)
+    if profile.init:
+        _start_from_kick(profile, model, venv)
     cb = _WallClock(minutes * 60.0)
     model.learn(total_timesteps=10 ** 9, callback=cb)
     # the rollout the wall clock cut never reaches on_rollout_end: it is no update, but its
@@ -126,6 +134,16 @@ def run_subproc(profile: Profile, minutes: float) -> Row:
     last = cb.rewards[-max(1, profile.rollout_steps // 18):]
     return Row(cb.episodes, cb.updates, float(np.mean(last)) if last else float("nan"),
                cb.collect_s + (end - cb.t_rollout), end - cb.t0)
+
+
+def _start_from_kick(profile: Profile, model: PPO, venv) -> None:
+    """Load the profile's init kick file into SB3's model and VecNormalize, as train_run does."""
+    tensors, meta = check_init(profile)
+    load_policy_state(model, tensors, meta)
+    if isinstance(venv, VecNormalize) and "obs_rms.mean" in tensors:
+        venv.obs_rms.mean = tensors["obs_rms.mean"].double().numpy().copy()
+        venv.obs_rms.var = tensors["obs_rms.var"].double().numpy().copy()
+        venv.obs_rms.count = 1e4
 
 
 def main() -> None:
@@ -138,12 +156,20 @@ def main() -> None:
     ap.add_argument("--n-steps", type=int, default=None, help="override the profile's n_steps")
     ap.add_argument("--ideal-seconds", type=float, default=30.0,
                     help="length of each ideal-rate measurement")
+    ap.add_argument("--init", default="",
+                    help="start every variant from this trained kick file (default: a fresh "
+                    "network; a keyframe kick's cloning would take part of the wall time)")
     ap.add_argument("--pools", nargs="+", default=["async", "sync", "subproc"],
                     choices=["async", "sync", "subproc"])
     args = ap.parse_args()
-    # no --init: cloning a start kick would take part of each row's wall time
     base = load_profile(args.profile).with_overrides(workers=args.workers, n_steps=args.n_steps,
-                                                     init="")
+                                                     init=args.init)
+    try:
+        if base.init and kick_ref(base.init).suffix == ".toml":
+            sys.exit("error: --init takes a trained kick file (cloning a keyframe kick would "
+                     "take part of each row's wall time)")
+    except KicklabError as e:
+        sys.exit(f"error: {e}")
     print(f"profile {args.profile}, {args.minutes:g} min per row, {args.workers} workers; "
           f"ideal rate = sum of {args.workers} single-env rates, measured before and after each "
           f"row (the machine's speed drifts)")

@@ -160,7 +160,7 @@ class RunFolder:
 
     def _init_from(self, profile: Profile, model, norm, log: logging.Logger) -> None:
         """Start from a trained kick's weights, or clone a keyframe kick into the policy."""
-        path = _kick_ref(profile.init)
+        path = kick_ref(profile.init)
         if path.suffix == ".toml":
             from kicklab.imitation import clone_into
             from kicklab.kicks import load_kick
@@ -305,7 +305,7 @@ def check_init(profile: Profile, trust: bool = False) -> tuple[dict, dict]:
 
     A keyframe kick (TOML) has no tensors: it is checked by loading it for the robot.
     """
-    path = _kick_ref(profile.init)
+    path = kick_ref(profile.init)
     if path.suffix == ".toml":
         from kicklab.kicks import load_kick
 
@@ -321,7 +321,7 @@ def check_init(profile: Profile, trust: bool = False) -> tuple[dict, dict]:
     return tensors, meta
 
 
-def _kick_ref(init: str) -> Path:
+def kick_ref(init: str) -> Path:
     """A kick reference for --init: a bundled trained kick name or a path."""
     from kicklab.kicks import bundled_kicks
 
