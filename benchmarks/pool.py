@@ -41,7 +41,7 @@ from kicklab.env import make_env
 from kicklab.errors import KicklabError
 from kicklab.kickfile import load_policy_state
 from kicklab.profiles import Profile, load_profile
-from kicklab.runs import RunFolder, check_init, kick_ref
+from kicklab.runs import RunFolder, check_init, kick_ref, load_obs_stats
 from kicklab.training import pool_env, ppo_kwargs, train_run
 
 
@@ -140,10 +140,24 @@ def _start_from_kick(profile: Profile, model: PPO, venv) -> None:
     """Load the profile's init kick file into SB3's model and VecNormalize, as train_run does."""
     tensors, meta = check_init(profile)
     load_policy_state(model, tensors, meta)
-    if isinstance(venv, VecNormalize) and "obs_rms.mean" in tensors:
-        venv.obs_rms.mean = tensors["obs_rms.mean"].double().numpy().copy()
-        venv.obs_rms.var = tensors["obs_rms.var"].double().numpy().copy()
-        venv.obs_rms.count = 1e4
+    if isinstance(venv, VecNormalize):
+        load_obs_stats(venv.obs_rms, tensors)
+
+
+def _check_init(profile: Profile) -> None:
+    """Exit with a one-line error unless ``--init`` is empty or a trained kick file for the
+    profile's robot (cloning a keyframe kick would take part of each row's wall time)."""
+    if not profile.init:
+        return
+    try:
+        keyframe = kick_ref(profile.init).suffix == ".toml"
+        if not keyframe:
+            check_init(profile)
+    except KicklabError as e:
+        sys.exit(f"error: {e}")
+    if keyframe:
+        sys.exit("error: --init takes a trained kick file (cloning a keyframe kick would take "
+                 "part of each row's wall time)")
 
 
 def main() -> None:
@@ -164,12 +178,7 @@ def main() -> None:
     args = ap.parse_args()
     base = load_profile(args.profile).with_overrides(workers=args.workers, n_steps=args.n_steps,
                                                      init=args.init)
-    try:
-        if base.init and kick_ref(base.init).suffix == ".toml":
-            sys.exit("error: --init takes a trained kick file (cloning a keyframe kick would "
-                     "take part of each row's wall time)")
-    except KicklabError as e:
-        sys.exit(f"error: {e}")
+    _check_init(base)
     print(f"profile {args.profile}, {args.minutes:g} min per row, {args.workers} workers; "
           f"ideal rate = sum of {args.workers} single-env rates, measured before and after each "
           f"row (the machine's speed drifts)")

@@ -26,7 +26,13 @@ import torch
 
 from kicklab import atomic
 from kicklab.errors import KicklabError
-from kicklab.kickfile import load_policy_state, policy_state, read_kick_file, save_kick_file
+from kicklab.kickfile import (
+    load_policy_state,
+    normaliser_stats,
+    policy_state,
+    read_kick_file,
+    save_kick_file,
+)
 from kicklab.layout import LAYOUT_VERSION, obs_fields
 from kicklab.profiles import Profile, load_profile
 from kicklab.robot import get_robot
@@ -171,10 +177,8 @@ class RunFolder:
             return
         tensors, meta = check_init(profile, self.trust)
         load_policy_state(model, tensors, meta)
-        if norm.enabled and "obs_rms.mean" in tensors:
-            norm.rms.mean = tensors["obs_rms.mean"].double().numpy().copy()
-            norm.rms.var = tensors["obs_rms.var"].double().numpy().copy()
-            norm.rms.count = 1e4  # a trained kick's stats: one rollout must not swamp them
+        if norm.enabled:
+            load_obs_stats(norm.rms, tensors)
         if meta.get("task") == "straight" and profile.task == "multidir":
             open_task_inputs(model, norm, profile)
             log.info("straight kick -> multidir: direction and distance inputs opened")
@@ -319,6 +323,21 @@ def check_init(profile: Profile, trust: bool = False) -> tuple[dict, dict]:
         raise KicklabError(f"--init {profile.init}: a kick for robot {meta.get('robot')!r}, "
                            f"this run trains {profile.robot!r}")
     return tensors, meta
+
+
+#: the weight of a trained kick's normaliser stats: one rollout must not swamp them
+KICK_STATS_COUNT = 1e4
+
+
+def load_obs_stats(rms, tensors) -> bool:
+    """Put a kick's stored normaliser statistics into a RunningMeanStd (kicklab's or SB3
+    VecNormalize's ``obs_rms``); False if the kick has none."""
+    stats = normaliser_stats(tensors)
+    if stats is None:
+        return False
+    rms.mean, rms.var = stats
+    rms.count = KICK_STATS_COUNT
+    return True
 
 
 def kick_ref(init: str) -> Path:

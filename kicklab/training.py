@@ -194,7 +194,7 @@ class Actor:
 
     def _load(self, model: PPO) -> None:
         tensors = policy_state(model)
-        self.mean_net = NumpyMLP.actor(tensors)
+        self.mean_net = NumpyMLP.actor(tensors, model.policy.activation_fn.__name__.lower())
         self.log_std = tensors["log_std"].numpy().astype(np.float64)
         self.std = np.exp(self.log_std)
 
