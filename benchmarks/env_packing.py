@@ -1,7 +1,7 @@
 """What packing several envs into one process costs: episodes per CPU-second of k envs
 stepped in turn (as a pool worker steps its envs) against one env alone.
 
-    python benchmarks/env_packing.py [--envs 1 2 4] [--blocks 6] [--seconds 5] [--profile straight]
+    python -m benchmarks.env_packing [--envs 1 2 4] [--blocks 6] [--seconds 5] [--profile straight]
 
 Table III's ideal rate is the sum of the workers' *single-env* episode rates, while a
 worker of the 8-env pool over 2 workers steps 4 envs, each with its own physics client.
@@ -20,6 +20,7 @@ import time
 import gymnasium as gym
 import numpy as np
 
+from benchmarks.pool import ideal_action
 from kicklab.env import make_env
 from kicklab.profiles import load_profile
 
@@ -29,8 +30,7 @@ def block_rate(envs: list[gym.Env], rng: np.random.Generator, seconds: float) ->
     done, t0 = 0, time.process_time()
     while time.process_time() - t0 < seconds:
         for env in envs:
-            action = rng.normal(0, 0.05, env.action_space.shape).clip(-1, 1)
-            if env.step(action)[2]:
+            if env.step(ideal_action(rng, env.action_space))[2]:
                 env.reset()
                 done += 1
     return done / (time.process_time() - t0)
@@ -56,11 +56,14 @@ def packing_rates(env_kwargs: dict, counts: list[int], blocks: int,
 
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.split("\n")[0])
-    ap.add_argument("--envs", type=int, nargs="+", default=[1, 2, 4])
+    ap.add_argument("--envs", type=int, nargs="+", default=[1, 2, 4],
+                    help="env counts to compare (1 is always added: the reference)")
     ap.add_argument("--blocks", type=int, default=6)
     ap.add_argument("--seconds", type=float, default=5.0, help="CPU seconds per block")
     ap.add_argument("--profile", default="straight")
     args = ap.parse_args()
+    if min(args.envs) < 1 or args.blocks < 1 or args.seconds <= 0:
+        ap.error("--envs and --blocks must be >= 1 and --seconds > 0")
     if 1 not in args.envs:
         args.envs = [1, *args.envs]
     rates = packing_rates(load_profile(args.profile).env_kwargs(), args.envs, args.blocks,

@@ -45,6 +45,11 @@ from kicklab.runs import RunFolder, check_init, kick_ref, load_obs_stats
 from kicklab.training import pool_env, ppo_kwargs, train_run
 
 
+def ideal_action(rng: np.random.Generator, space) -> np.ndarray:
+    """The ideal rate's action: random, near the start pose."""
+    return rng.normal(0, 0.05, space.shape).clip(-1, 1)
+
+
 def _single_env_rate(args: tuple[dict, float, int]) -> float:
     env_kwargs, seconds, seed = args
     env = make_env(**env_kwargs)
@@ -52,7 +57,7 @@ def _single_env_rate(args: tuple[dict, float, int]) -> float:
     env.reset(seed=seed)
     n, t0 = 0, time.perf_counter()
     while time.perf_counter() - t0 < seconds:
-        if env.step(rng.normal(0, 0.05, env.action_space.shape).clip(-1, 1))[2]:
+        if env.step(ideal_action(rng, env.action_space))[2]:
             env.reset()
             n += 1
     env.close()
