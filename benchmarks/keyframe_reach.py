@@ -1,13 +1,14 @@
 """Which starts an open-loop keyframe kick reaches, and what picking a kick by start gains.
 
     python -m benchmarks.keyframe_reach [KICK ...] [--episodes 200] [--substeps 1 2]
-        [--first-seed 1000]
+        [--first-seed 1000] [--good 2.0]
 
 Plays each kick (default: the bundled ``keyframe`` and the two longer-reach variants
 in ``benchmarks/data/``) on the same held-out seeds of the straight task at each
 substep count, and prints, per bin of the torso's start offset x behind the ball,
 how many episodes sent the ball >= 2 m without a fall (the keyframe target counts
-these).  Then the best a two-kick selector could do: the first kick from starts
+these; ``--good 5`` counts the straight target's 5 m instead) and the mean distance.
+Then the best a two-kick selector could do: the first kick from starts
 nearer than a threshold, the other from farther ones -- an upper bound for a
 keyframe that chooses its variant from where the ball is.
 """
@@ -29,15 +30,17 @@ DEFAULT_KICKS = ("keyframe", "benchmarks/data/keyframe_reach_start.toml",
 GOOD_DISTANCE = 2.0
 
 
-def good_by_start(ref: str, seeds: range, substeps: int) -> tuple[np.ndarray, np.ndarray]:
-    """(start x per episode, True where the ball went >= 2 m and the robot stayed up)."""
+def good_by_start(ref: str, seeds: range, substeps: int, good_m: float = GOOD_DISTANCE
+                  ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """(start x, True where the ball went >= ``good_m`` and the robot stayed up, distance)
+    per episode."""
     env = make_env("naotoe", "straight", physics=replace(PhysicsSettings(), substeps=substeps))
     kick = load_kick(ref, "naotoe")
     rows = [run_episode(env, kick, s) for s in seeds]
     env.close()
     start_x = np.array([r.start_offset[0] for r in rows])
-    good = np.array([r.distance >= GOOD_DISTANCE and not r.fell for r in rows])
-    return start_x, good
+    good = np.array([r.distance >= good_m and not r.fell for r in rows])
+    return start_x, good, np.array([r.distance for r in rows])
 
 
 def best_split(start_x: np.ndarray, near: np.ndarray, far: np.ndarray) -> tuple[float, int]:
@@ -47,6 +50,13 @@ def best_split(start_x: np.ndarray, near: np.ndarray, far: np.ndarray) -> tuple[
     return max(options, key=lambda o: o[1])
 
 
+def _cell(result: tuple[np.ndarray, np.ndarray, np.ndarray], m: np.ndarray) -> str:
+    """'good / mean distance' of one kick over the episodes selected by ``m``."""
+    _, good, dist = result
+    text = f"{int(good[m].sum())} / {dist[m].mean():.2f}" if m.any() else "-"
+    return f"{text:>26}"
+
+
 def main() -> None:
     """Print the per-bin table and the best two-kick split per substep count."""
     ap = argparse.ArgumentParser(description=__doc__.split("\n")[0])
@@ -54,20 +64,25 @@ def main() -> None:
     ap.add_argument("--episodes", type=int, default=200)
     ap.add_argument("--substeps", type=int, nargs="+", default=[1, 2])
     ap.add_argument("--first-seed", type=int, default=1000)
+    ap.add_argument("--good", type=float, default=GOOD_DISTANCE,
+                    help="distance (m) an episode must reach without a fall to count")
     args = ap.parse_args()
+    if args.episodes < 2 or min(args.substeps) < 1 or args.good < 0:
+        ap.error("--episodes must be >= 2, --substeps >= 1 and --good >= 0")
     seeds = range(args.first_seed, args.first_seed + args.episodes)
     for ss in args.substeps:
-        results = {ref: good_by_start(ref, seeds, ss) for ref in args.kicks}
+        results = {ref: good_by_start(ref, seeds, ss, args.good) for ref in args.kicks}
         start_x = results[args.kicks[0]][0]
         edges = np.linspace(start_x.min(), start_x.max() + 1e-9, 7)
-        print(f"substeps {ss}, seeds {seeds.start}..{seeds.stop - 1}: >= 2 m without a fall")
+        print(f"substeps {ss}, seeds {seeds.start}..{seeds.stop - 1}: "
+              f">= {args.good:g} m without a fall / mean distance (m)")
         names = "  ".join(f"{ref.split('/')[-1]:>26}" for ref in args.kicks)
         print(f"  start x (m)        n  {names}")
         for lo, hi in zip(edges[:-1], edges[1:]):
             m = (start_x >= lo) & (start_x < hi)
-            cells = "  ".join(f"{int(results[ref][1][m].sum()):>26}" for ref in args.kicks)
+            cells = "  ".join(_cell(results[ref], m) for ref in args.kicks)
             print(f"  {lo:+.3f}..{hi:+.3f}  {int(m.sum()):>4}  {cells}")
-        totals = "  ".join(f"{int(results[ref][1].sum()):>26}" for ref in args.kicks)
+        totals = "  ".join(_cell(results[ref], start_x == start_x) for ref in args.kicks)
         print(f"  all              {len(start_x):>4}  {totals}")
         base = results[args.kicks[0]][1]
         for ref in args.kicks[1:]:

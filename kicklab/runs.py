@@ -171,8 +171,15 @@ class RunFolder:
             from kicklab.imitation import clone_into
             from kicklab.kicks import load_kick
 
-            report = clone_into(model, norm, load_kick(str(path), profile.robot),
-                                profile.env_kwargs())
+            kick = load_kick(str(path), profile.robot, trust=self.trust)
+            base = getattr(kick, "base_path", None)  # a reach kick on a trained kick
+            if base is not None and base.suffix == ".kick":
+                tensors, meta = check_init(profile, self.trust, base)
+                load_policy_state(model, tensors, meta)
+                if norm.enabled:
+                    load_obs_stats(norm.rms, tensors)
+                log.info("started from the weights of %s, the base of %s", base, profile.init)
+            report = clone_into(model, norm, kick, profile.env_kwargs())
             log.info("initialised from kick %s by behaviour cloning: %s", profile.init, report)
             return
         tensors, meta = check_init(profile, self.trust)
@@ -304,17 +311,19 @@ def open_task_inputs(model, norm, profile: Profile) -> None:
         norm.rms.var[cols] = ((hi - lo) ** 2 / 12, (dhi - dlo) ** 2 / 12)
 
 
-def check_init(profile: Profile, trust: bool = False) -> tuple[dict, dict]:
-    """The tensors and metadata of the profile's init kick; another robot's kick is an error.
+def check_init(profile: Profile, trust: bool = False,
+               path: Path | None = None) -> tuple[dict, dict]:
+    """The tensors and metadata of the profile's init kick (or of the kick file ``path``);
+    another robot's kick is an error.
 
-    A keyframe kick (TOML) has no tensors: it is checked by loading it for the robot.
+    A keyframe or reach kick (TOML) has no tensors: it is checked by loading it for the robot.
     """
-    path = kick_ref(profile.init)
+    path = path or kick_ref(profile.init)
     if path.suffix == ".toml":
         from kicklab.kicks import load_kick
 
         try:
-            load_kick(str(path), profile.robot)
+            load_kick(str(path), profile.robot, trust=trust)
         except KicklabError as e:
             raise KicklabError(f"--init {profile.init}: {e}") from None
         return {}, {"robot": profile.robot}

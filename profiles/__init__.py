@@ -20,12 +20,13 @@ from dataclasses import asdict, dataclass, fields, replace
 from pathlib import Path
 from typing import Any
 
-from kicklab.env import TASKS
+from kicklab.env import TASKS, with_scenario
 from kicklab.errors import KicklabError
 from kicklab.layout import ACTION_MAPS
 from kicklab.paths import data_path
 from kicklab.rewards import MULTIDIR_WEIGHTS, STRAIGHT_WEIGHTS
 from kicklab.robot import ROBOTS
+from kicklab.scenario import ScenarioParams
 from kicklab.world import PhysicsSettings
 
 
@@ -123,6 +124,11 @@ class Profile:
     """Physics substeps per 20 ms cycle (``kicklab.world.PhysicsSettings.substeps``)."""
     start_state_uses: int = 1
     """Resets served by each saved walk-in to the trigger (1 = a fresh walk-in every reset)."""
+    start_x: tuple[float, float] = ScenarioParams().start_x
+    """Training starts: the torso's x range behind the ball (m; the scenario's own range by
+    default).  A narrower range is a curriculum: ``[-0.28, -0.2]`` trains mostly on the far
+    starts a kick misses.  Evaluation (``kicklab eval``, the benchmarks) keeps the scenario's
+    range, so a kick trained this way is still measured on every start."""
 
     def __post_init__(self) -> None:
         for f in fields(self):
@@ -162,6 +168,7 @@ class Profile:
                 "reward_weights": self.reward_weights(),
                 "physics": replace(PhysicsSettings(), substeps=self.physics_substeps),
                 "start_state_uses": self.start_state_uses,
+                "scenario": with_scenario(start_x=self.start_x),
                 "fall_credit": self.fall_distance_credit}
 
     # --- changing and writing --------------------------------------------------------------
@@ -283,6 +290,7 @@ _RULES: dict[str, tuple[Callable[[Any], bool], str]] = {
     "fall_distance_credit": ((lambda v: 0 <= v <= 1), "must be in [0, 1]"),
     "accuracy_weight": _at_least(0),
     "physics_substeps": _at_least(1), "start_state_uses": _at_least(1),
+    "start_x": ((lambda v: -0.5 <= v[0] and v[1] <= -0.1), "must lie within -0.5..-0.1 m"),
 }
 
 
@@ -317,7 +325,7 @@ def _toml_value(v: Any) -> str:
 RESUMABLE = ("learning_rate", "gamma", "gae_lambda", "n_steps", "nminibatches", "n_epochs",
              "clip_range", "ent_coef", "vf_coef", "max_grad_norm", "target_kl", "directions",
              "distances", "fall_weight", "fall_distance_credit", "accuracy_weight", "steps",
-             "hours", "checkpoint_minutes", "collect_during_update", "keep_kicks")
+             "hours", "checkpoint_minutes", "collect_during_update", "keep_kicks", "start_x")
 
 
 def parse_settings(items: list[str] | tuple[str, ...]) -> dict[str, Any]:

@@ -108,6 +108,19 @@ def test_env_kwargs_build_the_env():
         env.close()
 
 
+def test_start_x_narrows_only_the_training_starts():
+    """start_x sets the training env's start range; the default is the scenario's own."""
+    from kicklab.scenario import ScenarioParams
+
+    assert Profile().start_x == ScenarioParams().start_x
+    env = make_env(**Profile(start_x=(-0.28, -0.2)).env_kwargs())
+    try:
+        assert env.scenario.params.start_x == (-0.28, -0.2)
+        assert env.scenario.params.start_y == ScenarioParams().start_y
+    finally:
+        env.close()
+
+
 def test_overrides_change_and_check():
     """with_overrides changes fields, ignores None and checks the result."""
     p = load_profile("straight")
@@ -173,6 +186,8 @@ def test_more_workers_than_envs(tmp_path):
     ("normalize_obs = 1\n", "normalize_obs"),
     ("net_arch = []\n", "net_arch"),
     ("learning_rate = inf\n", "learning_rate must be a finite number"),
+    ("start_x = [-0.2, -0.28]\n", "start_x must be [lo, hi]"),
+    ("start_x = [-0.28, 0.1]\n", "start_x must lie within"),
 ])
 def test_nonsense_value_names_key_and_file(tmp_path, text, key):
     """Each nonsense value is one error line naming the key and the file."""

@@ -264,7 +264,9 @@ def load_kick(ref: str, robot: str | None = None, trust: bool = False) -> Kick:
 
         kick = PolicyKick.from_file(path, trust=trust)
     else:
-        kick = read_keyframe(path)
+        from kicklab.kicks.reach import is_reach_file, read_reach
+
+        kick = read_reach(path, trust) if is_reach_file(path) else read_keyframe(path)
     if robot is not None and kick.robot != get_robot(robot).name:
         raise KicklabError(f"kick {kick.name!r} is for robot {kick.robot!r}, not {robot!r}")
     return kick

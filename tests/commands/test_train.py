@@ -110,6 +110,17 @@ def test_init_from_a_kick_file(quick_run, runner):
     assert "initialised from kick" in Path("runs/i/train.log").read_text()
 
 
+def test_init_from_a_reach_kick_starts_from_its_base_weights(quick_run, runner, tmp_path):
+    """--init with a reach kick on a trained kick loads the base's weights, then clones."""
+    reach = tmp_path / "reach.toml"
+    reach.write_text(f'name = "r"\nbase = "{quick_run / "kick.kick"}"\nreach_ref = 0.2\n'
+                     'reach_span = 0.05\n[gain]\nrle1 = 0.1\n')
+    result = runner.invoke(cli, [*QUICK, "--name", "rk", "--steps", "128", "--init", str(reach)])
+    assert result.exit_code == 0, result.output
+    log = Path("runs/rk/train.log").read_text()
+    assert "started from the weights of" in log and "by behaviour cloning" in log
+
+
 def test_ctrl_c_saves_a_valid_kick(tmp_path):
     """SIGINT to a running `kicklab train` saves a checkpoint and the kick, then exits 0."""
     proc = subprocess.Popen([sys.executable, "-m", "kicklab.cli", *QUICK, "--name", "c",
