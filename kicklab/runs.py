@@ -179,7 +179,8 @@ class RunFolder:
                 if norm.enabled:
                     load_obs_stats(norm.rms, tensors)
                 log.info("started from the weights of %s, the base of %s", base, profile.init)
-            report = clone_into(model, norm, kick, profile.env_kwargs())
+            report = clone_into(model, norm, kick, profile.env_kwargs(),
+                                episodes=profile.clone_episodes, epochs=profile.clone_epochs)
             log.info("initialised from kick %s by behaviour cloning: %s", profile.init, report)
             return
         tensors, meta = check_init(profile, self.trust)

@@ -108,6 +108,12 @@ class Profile:
     ``benchmarks/select_kick.py`` pick one on monitoring seeds."""
     init: str = ""
     """A kick to start from (bundled name or ``.kick`` path); empty = a fresh network."""
+    clone_episodes: int = 200
+    """Episodes of a keyframe or reach ``init`` kick played for behaviour cloning (half with
+    action noise).  A trained kick is sensitive to small action errors: cloning a reach kick
+    from 200 episodes fell in 9% of monitoring kicks, from 800 in 1.7% (BENCHMARKS.md)."""
+    clone_epochs: int = 200
+    """Passes over the cloning samples."""
     action_map: str = "centered"
     """How an action's angle maps onto the joint range (``kicklab.layout``): ``centered``
     (0 = start pose) makes a zero-mean initial policy stand still; ``linear`` is the paper's."""
@@ -290,6 +296,7 @@ _RULES: dict[str, tuple[Callable[[Any], bool], str]] = {
     "fall_distance_credit": ((lambda v: 0 <= v <= 1), "must be in [0, 1]"),
     "accuracy_weight": _at_least(0),
     "physics_substeps": _at_least(1), "start_state_uses": _at_least(1),
+    "clone_episodes": _at_least(2), "clone_epochs": _at_least(1),
     "start_x": ((lambda v: -0.5 <= v[0] and v[1] <= -0.1), "must lie within -0.5..-0.1 m"),
 }
 

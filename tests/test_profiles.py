@@ -188,6 +188,7 @@ def test_more_workers_than_envs(tmp_path):
     ("learning_rate = inf\n", "learning_rate must be a finite number"),
     ("start_x = [-0.2, -0.28]\n", "start_x must be [lo, hi]"),
     ("start_x = [-0.28, 0.1]\n", "start_x must lie within"),
+    ("clone_episodes = 1\n", "clone_episodes must be >= 2"),
 ])
 def test_nonsense_value_names_key_and_file(tmp_path, text, key):
     """Each nonsense value is one error line naming the key and the file."""
