@@ -82,7 +82,8 @@ def main() -> None:
             m = (start_x >= lo) & (start_x < hi)
             cells = "  ".join(_cell(results[ref], m) for ref in args.kicks)
             print(f"  {lo:+.3f}..{hi:+.3f}  {int(m.sum()):>4}  {cells}")
-        totals = "  ".join(_cell(results[ref], start_x == start_x) for ref in args.kicks)
+        every = np.ones(len(start_x), dtype=bool)
+        totals = "  ".join(_cell(results[ref], every) for ref in args.kicks)
         print(f"  all              {len(start_x):>4}  {totals}")
         base = results[args.kicks[0]][1]
         for ref in args.kicks[1:]:

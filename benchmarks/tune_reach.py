@@ -26,6 +26,7 @@ import cma
 import numpy as np
 
 from kicklab.env import make_env
+from kicklab.episodes import run_episode
 from kicklab.kicks import load_kick
 from kicklab.kicks.reach import ReachKick
 from kicklab.robot import get_robot
@@ -46,22 +47,11 @@ def far_seeds(env, probe: ReachKick, first: int, n: int) -> list[int]:
     return out
 
 
-def play(env, kick, seed: int) -> tuple[float, bool]:
-    """(distance, fell) of one episode of ``kick``."""
-    obs, _ = env.reset(seed=seed)
-    kick.reset(env.actions)
-    done, cycle, info = False, 0, {}
-    while not done:
-        obs, _, done, _, info = env.step(kick.act(obs, cycle))
-        cycle += 1
-    return float(info["distance"]), bool(info["fell"])
-
-
 def score(env, kick, seeds: list[int]) -> tuple[float, float, int]:
     """(mean distance with falls as 0, mean distance, falls) over ``seeds``."""
-    rows = [play(env, kick, s) for s in seeds]
-    return (float(np.mean([0.0 if f else d for d, f in rows])),
-            float(np.mean([d for d, _ in rows])), sum(f for _, f in rows))
+    rows = [run_episode(env, kick, s) for s in seeds]
+    return (float(np.mean([0.0 if r.fell else r.distance for r in rows])),
+            float(np.mean([r.distance for r in rows])), sum(r.fell for r in rows))
 
 
 def reach_toml(name: str, base: str, ref: float, span: float, gains: dict[str, float],

@@ -174,23 +174,25 @@ class RunFolder:
             kick = load_kick(str(path), profile.robot, trust=self.trust)
             base = getattr(kick, "base_path", None)  # a reach kick on a trained kick
             if base is not None and base.suffix == ".kick":
-                tensors, meta = check_init(profile, self.trust, base)
-                load_policy_state(model, tensors, meta)
-                if norm.enabled:
-                    load_obs_stats(norm.rms, tensors)
+                self._load_weights(profile, model, norm, base)
                 log.info("started from the weights of %s, the base of %s", base, profile.init)
             report = clone_into(model, norm, kick, profile.env_kwargs(),
                                 episodes=profile.clone_episodes, epochs=profile.clone_epochs)
             log.info("initialised from kick %s by behaviour cloning: %s", profile.init, report)
             return
-        tensors, meta = check_init(profile, self.trust)
-        load_policy_state(model, tensors, meta)
-        if norm.enabled:
-            load_obs_stats(norm.rms, tensors)
+        meta = self._load_weights(profile, model, norm, path)
         if meta.get("task") == "straight" and profile.task == "multidir":
             open_task_inputs(model, norm, profile)
             log.info("straight kick -> multidir: direction and distance inputs opened")
         log.info("initialised from kick %s (%s)", profile.init, meta.get("name"))
+
+    def _load_weights(self, profile: Profile, model, norm, path: Path) -> dict:
+        """Load a trained kick file's policy weights (and normaliser stats); its metadata."""
+        tensors, meta = check_init(profile, self.trust, path)
+        load_policy_state(model, tensors, meta)
+        if norm.enabled:
+            load_obs_stats(norm.rms, tensors)
+        return meta
 
     def save(self, model, norm, state: Checkpoint, stats) -> None:
         """Write the checkpoint, the kick file and the curve, each atomically."""
