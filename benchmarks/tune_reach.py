@@ -17,14 +17,15 @@ from __future__ import annotations
 
 import argparse
 import json
-import os
-import shlex
-import sys
-from pathlib import Path
 
-import cma
 import numpy as np
 
+from benchmarks.search import (
+    add_search_options,
+    cma_search,
+    search_options_ok,
+    write_kick_file,
+)
 from kicklab.env import make_env
 from kicklab.episodes import run_episode
 from kicklab.kicks import load_kick
@@ -70,16 +71,10 @@ def main() -> None:
     ap.add_argument("--kick", default=DEFAULT_KICK)
     ap.add_argument("--ref", type=float, default=0.225, help="m ahead where the ramp starts")
     ap.add_argument("--span", type=float, default=0.05, help="m over which it reaches 1")
-    ap.add_argument("--evals", type=int, default=150)
-    ap.add_argument("--episodes", type=int, default=40)
-    ap.add_argument("--test-episodes", type=int, default=60)
-    ap.add_argument("--sigma", type=float, default=0.08)
-    ap.add_argument("--seed", type=int, default=3)
-    ap.add_argument("--name", default="ppo-reach")
-    ap.add_argument("--out", default="")
+    add_search_options(ap, evals=150, episodes=40, test_episodes=60, sigma=0.08, seed=3,
+                       name="ppo-reach")
     args = ap.parse_args()
-    if min(args.evals, args.episodes, args.test_episodes) < 1 or args.sigma <= 0 \
-            or not (0 < args.ref < 1 and 0 < args.span < 1):
+    if not search_options_ok(args) or not (0 < args.ref < 1 and 0 < args.span < 1):
         ap.error("--evals/--episodes/--test-episodes must be >= 1, --sigma > 0, "
                  "--ref and --span in 0..1 m")
     base = load_kick(args.kick)
@@ -94,33 +89,17 @@ def main() -> None:
     test = far_seeds(env, zero, TEST_FIRST, args.test_episodes)
     print(f"base kick {args.kick}: tuning starts {_fmt(score(env, base, tune))}, "
           f"test starts {_fmt(score(env, base, test))}", flush=True)
-    es = cma.CMAEvolutionStrategy(np.zeros(len(leg)), args.sigma,
-                                  {"seed": args.seed, "maxfevals": args.evals, "verbose": -9,
-                                   "popsize": 10})
-    best, best_score = np.zeros(len(leg)), -1.0
-    while not es.stop():
-        xs = es.ask()
-        scores = [score(env, kick_of(x), tune)[0] for x in xs]
-        es.tell(xs, [-s for s in scores])
-        k = int(np.argmax(scores))
-        if scores[k] > best_score:
-            best, best_score = np.array(xs[k]), scores[k]
-        print(f"  evaluations {es.countevals}: generation best {scores[k]:.2f}, "
-              f"overall {best_score:.2f}", flush=True)
+    best, _, _ = cma_search(np.zeros(len(leg)), args.sigma, args.seed, args.evals,
+                            lambda xs: [score(env, kick_of(x), tune)[0] for x in xs],
+                            popsize=10)
     kick = kick_of(best)
     print(f"best gains: tuning starts {_fmt(score(env, kick, tune))}, "
           f"test starts {_fmt(score(env, kick, test))}")
     print("gains: " + ", ".join(f"{e} {g:+.3f}" for e, g in kick.gains.items()))
     env.close()
     if args.out:
-        out = Path(args.out)
-        base_ref = Path(args.kick)
-        if base_ref.exists():
-            base_ref = Path(os.path.relpath(base_ref.resolve(), out.resolve().parent))
-        made_by = "python -m benchmarks.tune_reach " + shlex.join(sys.argv[1:])
-        out.write_text(reach_toml(args.name, str(base_ref), args.ref, args.span, kick.gains,
-                                  made_by))
-        print(f"wrote {out}")
+        write_kick_file(args.out, args.kick, "tune_reach", lambda base, made_by: reach_toml(
+            args.name, base, args.ref, args.span, kick.gains, made_by))
 
 
 def _fmt(s: tuple[float, float, int]) -> str:

@@ -174,17 +174,24 @@ class RunFolder:
             kick = load_kick(str(path), profile.robot, trust=self.trust)
             base = getattr(kick, "base_path", None)  # a reach kick on a trained kick
             if base is not None and base.suffix == ".kick":
-                self._load_weights(profile, model, norm, base)
+                self._open_weights(profile, model, norm, base, log)
                 log.info("started from the weights of %s, the base of %s", base, profile.init)
             report = clone_into(model, norm, kick, profile.env_kwargs(),
                                 episodes=profile.clone_episodes, epochs=profile.clone_epochs)
             log.info("initialised from kick %s by behaviour cloning: %s", profile.init, report)
             return
+        meta = self._open_weights(profile, model, norm, path, log)
+        log.info("initialised from kick %s (%s)", profile.init, meta.get("name"))
+
+    def _open_weights(self, profile: Profile, model, norm, path: Path,
+                      log: logging.Logger) -> dict:
+        """Load a kick file's weights; a straight kick starting a multidir run gets its
+        direction and distance inputs opened.  Its metadata."""
         meta = self._load_weights(profile, model, norm, path)
         if meta.get("task") == "straight" and profile.task == "multidir":
             open_task_inputs(model, norm, profile)
             log.info("straight kick -> multidir: direction and distance inputs opened")
-        log.info("initialised from kick %s (%s)", profile.init, meta.get("name"))
+        return meta
 
     def _load_weights(self, profile: Profile, model, norm, path: Path) -> dict:
         """Load a trained kick file's policy weights (and normaliser stats); its metadata."""

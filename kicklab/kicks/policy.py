@@ -5,6 +5,11 @@ rebuilt in plain torch from the file's tensors; the observation is normalised
 with the stored statistics exactly as SB3's ``VecNormalize`` does, and the
 action is the deterministic mean clipped to [-1, 1], as SB3's
 ``predict(obs, deterministic=True)`` returns it.
+
+A straight kick (task "straight") saw the desired direction and distance fixed at the
+straight task's values in training, so their normaliser variance sits at its floor: it is
+played with those two inputs set back to those values, and kicks straight whatever a
+multi-directional env asks of it.
 """
 
 from __future__ import annotations
@@ -16,6 +21,7 @@ from typing import Any
 import numpy as np
 import torch
 
+from kicklab.env import STRAIGHT_DIRECTION, STRAIGHT_DISTANCE
 from kicklab.errors import KicklabError
 from kicklab.kickfile import (
     OBS_CLIP,
@@ -24,7 +30,8 @@ from kicklab.kickfile import (
     normaliser_stats,
     read_kick_file,
 )
-from kicklab.layout import LAYOUT_VERSION, ActionMap
+from kicklab.layout import LAYOUT_VERSION, ActionMap, obs_fields
+from kicklab.robot import get_robot
 
 ACTIVATIONS: dict[str, type[torch.nn.Module]] = {"tanh": torch.nn.Tanh, "relu": torch.nn.ReLU}
 
@@ -60,6 +67,7 @@ class PolicyKick:
             (stats[0], np.sqrt(stats[1] + OBS_EPS))
         self._clip = float(meta.get("obs_clip") or OBS_CLIP)
         self._ready = False
+        self._fixed = straight_inputs(self.robot) if meta.get("task") == "straight" else None
 
     @classmethod
     def from_file(cls, path: str | Path, trust: bool = False) -> PolicyKick:
@@ -94,6 +102,16 @@ class PolicyKick:
         if np.shape(obs) != (self.obs_size,):
             raise KicklabError(f"kick {self.name!r} expects {self.obs_size} observations, "
                                f"got shape {np.shape(obs)}")
+        if self._fixed is not None:
+            obs = np.array(obs)
+            obs[self._fixed[0]] = self._fixed[1]
         with torch.inference_mode():
             mean = self.actor(torch.from_numpy(self.normalise(obs))).numpy()
         return np.clip(mean, -1.0, 1.0)
+
+
+def straight_inputs(robot: str) -> tuple[list[int], np.ndarray]:
+    """(columns, values) of the desired direction and distance as the straight task sets them."""
+    fields = obs_fields(get_robot(robot))
+    cols = [fields["direction"].start, fields["distance"].start]
+    return cols, np.array([STRAIGHT_DIRECTION, STRAIGHT_DISTANCE / 10])

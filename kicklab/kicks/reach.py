@@ -16,6 +16,20 @@ Nearer starts play the base kick unchanged.  File format (TOML)::
     [gain]                # action units at the full ramp
     rle1 = 0.12
 
+A reach kick may also aim (for the multi-directional task): ``[aim_left]`` and
+``[aim_right]`` give the offsets at a desired direction of ``+aim_full`` and ``-aim_full``
+degrees (scaled linearly towards 0 deg, capped at 1), ``[shorten]`` the offset at the
+shortest of ``aim_distances`` (scaled linearly to 0 at the longest).  Each table is optional;
+the reach fields (``reach_ref``, ``reach_span``, ``[gain]``) come all three or not at all, and
+a file gives at least one table.  All offsets are fixed at the first learning cycle and add::
+
+    aim_full = 45.0             # deg
+    aim_distances = [3.0, 10.0] # m
+    [aim_left]
+    rle2 = 0.05
+    [shorten]
+    rle4_speed = -0.5           # a key ending in _speed moves the joint's max-speed entry
+
 A relative ``base`` path is read from the file's folder.  ``kicklab train --init FILE``
 clones a reach kick into the policy (starting from the base kick's weights when the base
 is a trained kick), so PPO goes on from the corrected kick.
@@ -23,7 +37,9 @@ is a trained kick), so PPO goes on from the corrected kick.
 
 from __future__ import annotations
 
+import math
 import tomllib
+from dataclasses import dataclass, field
 from pathlib import Path
 
 import numpy as np
@@ -34,7 +50,30 @@ from kicklab.robot import get_robot
 
 #: the largest |gain| a reach file may give (action units; the action range is -1..1)
 MAX_GAIN = 1.0
-KEYS = {"name", "robot", "description", "made_by", "base", "reach_ref", "reach_span", "gain"}
+SPEED_SUFFIX = "_speed"  #: ``rle4_speed`` names the max-speed entry of ``rle4``'s action
+REACH_KEYS = ("reach_ref", "reach_span", "gain")
+AIM_TABLES = ("aim_left", "aim_right", "shorten")
+KEYS = {"name", "robot", "description", "made_by", "base", "aim_full", "aim_distances",
+        *REACH_KEYS, *AIM_TABLES}
+
+
+@dataclass(frozen=True)
+class Aim:
+    """Offsets by the desired direction and distance (the multi-directional task's inputs)."""
+
+    left: dict[str, float] = field(default_factory=dict)   #: at +full_deg (left)
+    right: dict[str, float] = field(default_factory=dict)  #: at -full_deg (right)
+    shorten: dict[str, float] = field(default_factory=dict)  #: at the shortest distance
+    full_deg: float = 45.0
+    distances: tuple[float, float] = (3.0, 10.0)
+
+    def weights(self, direction_rad: float, distance_m: float) -> dict[str, float]:
+        """How much of each table applies for this desired direction and distance."""
+        turn = min(1.0, abs(math.degrees(direction_rad)) / self.full_deg)
+        lo, hi = self.distances
+        return {"left": turn if direction_rad > 0 else 0.0,
+                "right": turn if direction_rad < 0 else 0.0,
+                "shorten": float(np.clip((hi - distance_m) / (hi - lo), 0.0, 1.0))}
 
 
 class ReachKick:
@@ -42,17 +81,31 @@ class ReachKick:
 
     def __init__(self, name: str, base, gains: dict[str, float], reach_ref: float,
                  reach_span: float, base_path: Path | None = None,
-                 description: str = "") -> None:
+                 description: str = "", aim: Aim | None = None) -> None:
         self.name, self.base, self.robot = name, base, base.robot
         self.reach_ref, self.reach_span = reach_ref, reach_span
         self.gains, self.base_path, self.description = dict(gains), base_path, description
+        self.aim = aim or Aim()
+        aims = any((self.aim.left, self.aim.right, self.aim.shorten))
+        base_task = getattr(base, "meta", {}).get("task") or "straight"
+        self.meta = {"name": name, "robot": self.robot,
+                     "task": "multidir" if aims else base_task}  #: what the kick is for
         spec = get_robot(self.robot)
-        self._ball_forward = obs_fields(spec)["ball"].start + 1  # torso frame: +y forward
-        leg = [j.effector for j in spec.joints if j.group == "leg"]
-        self._gain = np.zeros(2 * len(leg))
-        for eff, g in self.gains.items():
-            self._gain[2 * leg.index(eff)] = g
+        fields = obs_fields(spec)
+        self._ball_forward = fields["ball"].start + 1  # torso frame: +y forward
+        self._task = (fields["direction"].start, fields["distance"].start)
+        self._leg = [j.effector for j in spec.joints if j.group == "leg"]
+        self._gain = self._vector(self.gains)
+        self._aim = {k: self._vector(getattr(self.aim, k)) for k in ("left", "right", "shorten")}
         self._offset = np.zeros_like(self._gain)
+
+    def _vector(self, gains: dict[str, float]) -> np.ndarray:
+        """Per-joint gains as an offset on the angle entries of the action."""
+        out = np.zeros(2 * len(self._leg))
+        for key, g in gains.items():
+            eff, speed = split_entry(key)
+            out[2 * self._leg.index(eff) + speed] = g
+        return out
 
     def reset(self, actions: ActionMap) -> None:
         """Reset the base kick; the offset is set at the first learning cycle."""
@@ -64,14 +117,30 @@ class ReachKick:
         ahead = float(obs[self._ball_forward])
         return float(np.clip((ahead - self.reach_ref) / self.reach_span, 0.0, 1.0))
 
+    def offset(self, obs: np.ndarray) -> np.ndarray:
+        """The action offset for a kick that starts from ``obs``."""
+        out = self._gain * self.ramp(obs) if self.gains else np.zeros_like(self._gain)
+        weights = self.aim.weights(float(obs[self._task[0]]), 10.0 * float(obs[self._task[1]]))
+        for key, w in weights.items():
+            if w:
+                out = out + w * self._aim[key]
+        return out
+
     def act(self, obs: np.ndarray, cycle: int) -> np.ndarray:
         """The base kick's action plus the offset fixed from ``obs`` at cycle 0."""
         if cycle == 0:
-            self._offset = self._gain * self.ramp(obs)
+            self._offset = self.offset(obs)
         action = self.base.act(obs, cycle)
         if not self._offset.any():
             return action
         return np.clip(action + self._offset, -1.0, 1.0).astype(np.asarray(action).dtype)
+
+
+def split_entry(key: str) -> tuple[str, int]:
+    """(joint, 0) for a target-angle key like ``rle4``, (joint, 1) for ``rle4_speed``."""
+    if key.endswith(SPEED_SUFFIX):
+        return key[: -len(SPEED_SUFFIX)], 1
+    return key, 0
 
 
 def is_reach_file(path: Path) -> bool:
@@ -90,13 +159,10 @@ def read_reach(path: Path, trust: bool = False) -> ReachKick:
     unknown = set(raw) - KEYS
     if unknown:
         raise _fail(path, sorted(unknown)[0], f"unknown key; valid keys: {', '.join(sorted(KEYS))}")
-    for key in ("name", "base", "reach_ref", "reach_span", "gain"):
+    for key in ("name", "base"):
         if key not in raw:
             raise _fail(path, key, "missing field")
-    ref, span = _number(path, "reach_ref", raw["reach_ref"]), _number(path, "reach_span",
-                                                                      raw["reach_span"])
-    if not 0.0 < ref < 1.0 or not 0.0 < span < 1.0:
-        raise _fail(path, "reach_ref", "reach_ref and reach_span must lie in 0..1 m")
+    ref, span = _reach_fields(path, raw)
     base_ref = str(raw["base"])
     base_file = path.parent / base_ref
     base_file = base_file if base_file.exists() else bundled_kicks().get(base_ref)
@@ -107,23 +173,57 @@ def read_reach(path: Path, trust: bool = False) -> ReachKick:
     base = load_kick(str(base_file), trust=trust)
     if "robot" in raw and str(raw["robot"]) != base.robot:
         raise _fail(path, "robot", f"{raw['robot']!r}, but the base kick is for {base.robot!r}")
-    gains = _gains(path, raw["gain"], base.robot)
+    gains = _gains(path, "gain", raw["gain"], base.robot) if "gain" in raw else {}
     return ReachKick(str(raw["name"]), base, gains, ref, span, base_file,
-                     str(raw.get("description", "")))
+                     str(raw.get("description", "")), _aim(path, raw, base.robot))
 
 
-def _gains(path: Path, raw, robot: str) -> dict[str, float]:
+def _reach_fields(path: Path, raw: dict) -> tuple[float, float]:
+    """(reach_ref, reach_span), checked; (0.5, 0.5) unused values when the file has no reach."""
+    given = [k for k in REACH_KEYS if k in raw]
+    if not given:
+        if not any(t in raw for t in AIM_TABLES):
+            raise _fail(path, "gain", "missing field: give the reach fields "
+                        f"({', '.join(REACH_KEYS)}) or an aim table ({', '.join(AIM_TABLES)})")
+        return 0.5, 0.5
+    for key in REACH_KEYS:
+        if key not in raw:
+            raise _fail(path, key, f"missing field (the reach fields {', '.join(REACH_KEYS)} "
+                        "come together)")
+    ref, span = _number(path, "reach_ref", raw["reach_ref"]), _number(path, "reach_span",
+                                                                      raw["reach_span"])
+    if not 0.0 < ref < 1.0 or not 0.0 < span < 1.0:
+        raise _fail(path, "reach_ref", "reach_ref and reach_span must lie in 0..1 m")
+    return ref, span
+
+
+def _aim(path: Path, raw: dict, robot: str) -> Aim:
+    """The aim tables of a reach file, checked."""
+    full = _number(path, "aim_full", raw.get("aim_full", 45.0))
+    if not 0.0 < full <= 90.0:
+        raise _fail(path, "aim_full", f"{full} deg outside 0..90")
+    dists = raw.get("aim_distances", [3.0, 10.0])
+    if not isinstance(dists, list) or len(dists) != 2:
+        raise _fail(path, "aim_distances", "must be [shortest, longest] in m")
+    lo, hi = (_number(path, "aim_distances", d) for d in dists)
+    if not 0.0 < lo < hi:
+        raise _fail(path, "aim_distances", f"need 0 < shortest < longest, got {dists}")
+    tables = {t: _gains(path, t, raw[t], robot) if t in raw else {} for t in AIM_TABLES}
+    return Aim(tables["aim_left"], tables["aim_right"], tables["shorten"], full, (lo, hi))
+
+
+def _gains(path: Path, table: str, raw, robot: str) -> dict[str, float]:
     if not isinstance(raw, dict) or not raw:
-        raise _fail(path, "gain", "must be a table of leg joint = action units")
+        raise _fail(path, table, "must be a table of leg joint = action units")
     leg = {j.effector for j in get_robot(robot).joints if j.group == "leg"}
     out = {}
     for eff, value in raw.items():
-        if eff not in leg:
-            raise _fail(path, f"gain.{eff}", f"not a leg joint of {robot}: "
+        if split_entry(eff)[0] not in leg:
+            raise _fail(path, f"{table}.{eff}", f"not a leg joint of {robot}: "
                         f"{', '.join(sorted(leg))}")
-        g = _number(path, f"gain.{eff}", value)
+        g = _number(path, f"{table}.{eff}", value)
         if abs(g) > MAX_GAIN:
-            raise _fail(path, f"gain.{eff}", f"{g} outside -{MAX_GAIN:g}..{MAX_GAIN:g}")
+            raise _fail(path, f"{table}.{eff}", f"{g} outside -{MAX_GAIN:g}..{MAX_GAIN:g}")
         out[eff] = g
     return out
 

@@ -121,6 +121,19 @@ def test_init_from_a_reach_kick_starts_from_its_base_weights(quick_run, runner, 
     assert "started from the weights of" in log and "by behaviour cloning" in log
 
 
+def test_multidir_init_from_an_aim_kick_opens_the_task_inputs(quick_run, runner, tmp_path):
+    """--multi-dir --init with an aim kick on a straight kick opens the base's direction and
+    distance inputs before cloning, so the policy can learn to follow them."""
+    aim = tmp_path / "aim.toml"
+    aim.write_text(f'name = "a"\nbase = "{quick_run / "kick.kick"}"\n[aim_left]\nrle2 = 0.1\n')
+    result = runner.invoke(cli, ["train", "--multi-dir", "--envs", "2", "--steps", "100",
+                                 "--name", "ma", "--init", str(aim), "--set", "clone_episodes=8",
+                                 "--set", "clone_epochs=5"])
+    assert result.exit_code == 0, result.output
+    log = Path("runs/ma/train.log").read_text()
+    assert "inputs opened" in log and "by behaviour cloning" in log
+
+
 def test_ctrl_c_saves_a_valid_kick(tmp_path):
     """SIGINT to a running `kicklab train` saves a checkpoint and the kick, then exits 0."""
     proc = subprocess.Popen([sys.executable, "-m", "kicklab.cli", *QUICK, "--name", "c",

@@ -1,0 +1,126 @@
+"""Invariants of aim kicks (reach kicks with aim tables) and of straight kicks in a
+multi-directional env: offsets follow the desired direction and distance, files are checked."""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pytest
+
+from kicklab.env import make_env
+from kicklab.errors import KicklabError
+from kicklab.kicks import load_kick
+from kicklab.kicks.reach import Aim, ReachKick
+
+
+@pytest.fixture(scope="module")
+def env():
+    """A NAOToe multi-directional env."""
+    e = make_env("naotoe", "multidir")
+    yield e
+    e.close()
+
+
+@pytest.fixture(scope="module")
+def ppo():
+    """The bundled straight kick."""
+    return load_kick("ppo")
+
+
+def _obs(env, direction_deg: float, distance: float) -> np.ndarray:
+    obs, _ = env.reset(seed=11)
+    obs = obs.copy()
+    obs[118], obs[119] = math.radians(direction_deg), distance / 10
+    return obs
+
+
+def _aim_kick(base) -> ReachKick:
+    aim = Aim(left={"rle2": 0.2}, right={"lle2": -0.1}, shorten={"rle4": 0.3},
+              full_deg=40.0, distances=(3.0, 10.0))
+    return ReachKick("a", base, {}, 0.5, 0.5, aim=aim)
+
+
+def test_straight_kick_ignores_the_desired_inputs(env, ppo):
+    """A straight kick acts the same whatever direction and distance a multidir env asks."""
+    ppo.reset(env.actions)
+    a = ppo.act(_obs(env, 0.0, 20.0), 0)
+    for direction, distance in ((30.0, 3.0), (-45.0, 10.0)):
+        assert np.array_equal(ppo.act(_obs(env, direction, distance), 0), a)
+
+
+def test_multidir_kick_reads_the_desired_inputs(env):
+    """A multi-directional kick's action depends on its desired direction."""
+    kick = load_kick("ppo-multidir")
+    kick.reset(env.actions)
+    assert not np.array_equal(kick.act(_obs(env, 30.0, 6.0), 0), kick.act(_obs(env, -30.0, 6.0), 0))
+
+
+def test_aim_offsets_scale_with_direction_and_distance(env, ppo):
+    """aim_left applies in full at +aim_full, aim_right half at -aim_full/2, shorten in full
+    at the shortest distance and not at the longest; straight ahead at 10 m adds nothing."""
+    kick = _aim_kick(ppo)
+    i = {eff: 2 * k for k, eff in enumerate(kick._leg)}
+    left = kick.offset(_obs(env, 50.0, 10.0))
+    assert left[i["rle2"]] == pytest.approx(0.2) and np.count_nonzero(left) == 1
+    right = kick.offset(_obs(env, -20.0, 10.0))
+    assert right[i["lle2"]] == pytest.approx(-0.05) and np.count_nonzero(right) == 1
+    short = kick.offset(_obs(env, 0.0, 3.0))
+    assert short[i["rle4"]] == pytest.approx(0.3) and np.count_nonzero(short) == 1
+    assert kick.offset(_obs(env, 0.0, 6.5))[i["rle4"]] == pytest.approx(0.15)
+    assert not kick.offset(_obs(env, 0.0, 10.0)).any()
+
+
+def test_zero_offset_plays_the_base_exactly(env, ppo):
+    """With no offset (straight ahead, longest distance) the aim kick returns the base's action."""
+    kick = _aim_kick(ppo)
+    kick.reset(env.actions)
+    obs = _obs(env, 0.0, 10.0)
+    assert np.array_equal(kick.act(obs, 0), ppo.act(obs, 0))
+
+
+def test_aim_file_loads_and_is_a_multidir_kick(tmp_path):
+    """A file with only aim tables loads; the kick says it is for the multidir task."""
+    path = tmp_path / "aim.toml"
+    path.write_text('name = "a"\nbase = "ppo"\naim_full = 30.0\n[aim_left]\nrle2 = 0.1\n'
+                    '[shorten]\nrle4 = -0.2\n')
+    kick = load_kick(str(path))
+    assert kick.meta["task"] == "multidir" and kick.aim.full_deg == 30.0
+    assert kick.aim.left == {"rle2": 0.1} and kick.aim.shorten == {"rle4": -0.2}
+
+
+@pytest.mark.parametrize("body,where", [
+    ("aim_full = 0\n[aim_left]\nrle2 = 0.1\n", "aim_full"),
+    ("aim_distances = [10.0, 3.0]\n[aim_left]\nrle2 = 0.1\n", "aim_distances"),
+    ("aim_distances = 5\n[aim_left]\nrle2 = 0.1\n", "aim_distances"),
+    ("[aim_right]\nrle9 = 0.1\n", "aim_right.rle9"),
+    ("[shorten]\nrle4 = 2.0\n", "shorten.rle4"),
+    ("reach_ref = 0.2\n[aim_left]\nrle2 = 0.1\n", "reach_span"),
+    ("", "gain"),
+])
+def test_bad_aim_file_is_one_line_naming_file_and_field(tmp_path, body, where):
+    """Each bad aim file is one KicklabError line naming the file and the field."""
+    path = tmp_path / "aim.toml"
+    path.write_text(f'name = "a"\nbase = "ppo"\n{body}')
+    with pytest.raises(KicklabError) as info:
+        load_kick(str(path))
+    message = str(info.value)
+    assert "\n" not in message and message.startswith(f"{path}: {where}")
+
+
+def test_tune_aim_file_round_trips(tmp_path, ppo):
+    """tune_aim's layout places each gain in its table and entry, and the file it writes
+    loads back to the same offsets."""
+    from benchmarks.tune_aim import aim_kick, aim_toml, entries
+
+    keys = entries("naotoe", "right", "both")
+    assert len(keys) == 14 and all(k.startswith("rle") for k in keys)
+    assert sum(k.endswith("_speed") for k in keys) == 7
+    layout = [("shorten", "rle4_speed"), ("aim_left", "rle2")]
+    kick = aim_kick(ppo, layout, [-0.5, 0.1], Aim(distances=(3.0, 6.0)))
+    path = tmp_path / "aim.toml"
+    path.write_text(aim_toml("a", "ppo", kick.aim, "test"))
+    back = load_kick(str(path))
+    assert back.aim == kick.aim
+    assert back._aim["shorten"][2 * back._leg.index("rle4") + 1] == -0.5
+    assert back._aim["left"][2 * back._leg.index("rle2")] == 0.1
