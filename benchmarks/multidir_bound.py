@@ -11,7 +11,9 @@ evaluation band (-30..30 deg, 3..10 m), shortening it at will but never lengthen
 it: the best mean reward a multi-directional kick with these distances could reach,
 if turning the kick cost nothing.  It also prints what the same kicks score as they
 are, i.e. kicked straight whatever is asked (``as_kicked_reward``: the floor a
-multi-directional kick should beat), and the distance a kick would need to reach
+multi-directional kick should beat), what they score kept in their own directions but cut
+to the best length for each target (``distance_only_reward``: a kick that follows the
+desired distance and does not aim), and the distance a kick would need to reach
 every time for the mean reward to be 75 (the issue's target).
 """
 
@@ -58,6 +60,25 @@ def as_kicked_reward(ends: np.ndarray, stable: np.ndarray, fell: np.ndarray,
     return float(reward.mean())
 
 
+def distance_only_reward(distance: np.ndarray, kicked_deg: np.ndarray, stable: np.ndarray,
+                         fell: np.ndarray, directions_deg: np.ndarray,
+                         desired: np.ndarray) -> float:
+    """Mean reward when each kick keeps its own direction but its length is chosen at will
+    (never longer than it went) for every desired (direction, distance) of the grid: what a
+    kick that follows the desired distance and does not aim can reach.  A fall gets only its
+    fall term."""
+    th = np.radians(directions_deg)[:, None] * np.ones_like(desired)[None, :]
+    d0 = np.ones_like(th) * desired[None, :]
+    turn = th.ravel()[None, :] - np.radians(kicked_deg)[:, None]
+    d0 = d0.ravel()[None, :]
+    x = np.clip(d0 * np.cos(turn), 0.0, distance[:, None])
+    miss = np.sqrt(np.maximum(d0 ** 2 + x ** 2 - 2 * d0 * x * np.cos(turn), 0.0))
+    accuracy = np.where(fell[:, None], 0.0, (d0 - miss) / d0)
+    fall = np.array([fall_term(int(s)) for s in stable])[:, None]
+    reward = MULTIDIR_WEIGHTS["accuracy"] * accuracy + MULTIDIR_WEIGHTS["fall"] * fall
+    return float(reward.mean())
+
+
 def needed_distance(target: float = TARGET) -> float:
     """The distance a kick must reach every time, aimed exactly, for mean reward ``target``."""
     lo, hi = DISTANCES
@@ -89,12 +110,16 @@ def main() -> None:
     ends = np.array([[r[4], r[5]] for r in rows])
     as_kicked = as_kicked_reward(ends, stable, fell, np.linspace(*DIRECTIONS, 13),
                                  np.linspace(*DISTANCES, 15))
+    follows = distance_only_reward(distance, np.array([r[6] for r in rows]), stable, fell,
+                                   np.linspace(*DIRECTIONS, 13), np.linspace(*DISTANCES, 15))
     print(f"straight kick {args.kick}: {len(rows)} kicks, mean {distance.mean():.2f} m, "
           f"falls {100 * fell.mean():.1f}%")
     print(f"  oracle multidir reward (aimed exactly, {DISTANCES[0]:g}..{DISTANCES[1]:g} m): "
           f"{bound:.1f}")
     print(f"  the same kicks as they went, scored against {DIRECTIONS[0]:g}..{DIRECTIONS[1]:g}"
           f" deg x {DISTANCES[0]:g}..{DISTANCES[1]:g} m targets: {as_kicked:.1f}")
+    print(f"  the same kicks in their own directions, each cut to the best length for every "
+          f"target (follows the distance, does not aim): {follows:.1f}")
     print(f"  a kick must reach {needed_distance():.2f} m every time for a mean reward of "
           f"{TARGET:g}")
     print(f"  the paper's ~8.5 m straight kick would allow "

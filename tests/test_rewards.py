@@ -63,3 +63,21 @@ def test_as_kicked_score_matches_the_reward_and_never_beats_the_oracle():
     kicked = as_kicked_reward(ends, stable, fell, dirs, desired)
     bound = oracle_reward(np.hypot(ends[:, 0], ends[:, 1]), stable, fell, desired)
     assert kicked < bound
+
+
+def test_distance_only_score_lies_between_as_kicked_and_the_oracle():
+    """Cutting each kick to the best length in its own direction scores at least as kicked
+    and at most the oracle; a straight 10 m kick against 30 deg targets scores 100 (1 - sin 30)."""
+    from benchmarks.multidir_bound import as_kicked_reward, distance_only_reward, oracle_reward
+
+    one = distance_only_reward(np.array([10.0]), np.array([0.0]), np.array([88]),
+                               np.array([False]), np.array([30.0]), np.array([5.0]))
+    assert one == pytest.approx(50.0)
+    rng = np.random.default_rng(4)
+    dist, kicked = rng.uniform(1, 6, 50), rng.uniform(-10, 10, 50)
+    ends = np.column_stack([dist * np.cos(np.radians(kicked)), dist * np.sin(np.radians(kicked))])
+    stable, fell = np.full(50, 88), rng.uniform(size=50) < 0.1
+    desired, dirs = np.linspace(3, 10, 15), np.linspace(-30, 30, 13)
+    follows = distance_only_reward(dist, kicked, stable, fell, dirs, desired)
+    assert as_kicked_reward(ends, stable, fell, dirs, desired) <= follows + 1e-9
+    assert follows < oracle_reward(dist, stable, fell, desired)
