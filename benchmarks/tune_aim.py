@@ -138,6 +138,9 @@ def main() -> None:
     ap.add_argument("--tables", nargs="+", default=list(AIM_TABLES), choices=AIM_TABLES)
     ap.add_argument("--legs", default="both", choices=("right", "left", "both"))
     ap.add_argument("--entries", default="angle", choices=("angle", "speed", "both"))
+    ap.add_argument("--keys", nargs="+", default=None,
+                    help="tune only these gain keys per table (e.g. rle2 lle2 rle4_speed), "
+                    "instead of --legs/--entries")
     ap.add_argument("--distances", nargs=2, type=float, default=DISTANCES,
                     help="shorten applies in full at the first (m), not at all from the second")
     ap.add_argument("--processes", type=int, default=2)
@@ -154,8 +157,12 @@ def main() -> None:
     else:
         kick_ref, start = args.kick, Aim(distances=tuple(args.distances))
     base = load_kick(kick_ref)
-    layout = [(t, k) for t in dict.fromkeys(args.tables)
-              for k in entries(base.robot, args.legs, args.entries)]
+    keys = args.keys or entries(base.robot, args.legs, args.entries)
+    legal = set(entries(base.robot, "both", "both"))
+    if set(keys) - legal:
+        ap.error(f"--keys: {sorted(set(keys) - legal)[0]} is not a leg joint's angle or "
+                 "_speed entry")
+    layout = [(t, k) for t in dict.fromkeys(args.tables) for k in dict.fromkeys(keys)]
     x0 = np.array([getattr(start, FIELD[t]).get(k, 0.0) for t, k in layout])
     tune = list(range(TUNE_FIRST, TUNE_FIRST + args.episodes))
     test = list(range(TEST_FIRST, TEST_FIRST + args.test_episodes))
