@@ -30,6 +30,7 @@ FIRST_SEED = 900_000_000
 DISTANCES = (3.0, 10.0)
 DIRECTIONS = (-30.0, 30.0)
 TARGET = 75.0
+TURNS = (5.0, 10.0, 15.0, 20.0, 30.0)  #: free turns (deg) the bound is printed for
 
 
 def oracle_reward(distance: np.ndarray, stable: np.ndarray, fell: np.ndarray,
@@ -62,14 +63,17 @@ def as_kicked_reward(ends: np.ndarray, stable: np.ndarray, fell: np.ndarray,
 
 def distance_only_reward(distance: np.ndarray, kicked_deg: np.ndarray, stable: np.ndarray,
                          fell: np.ndarray, directions_deg: np.ndarray,
-                         desired: np.ndarray) -> float:
+                         desired: np.ndarray, max_turn_deg: float = 0.0) -> float:
     """Mean reward when each kick keeps its own direction but its length is chosen at will
     (never longer than it went) for every desired (direction, distance) of the grid: what a
-    kick that follows the desired distance and does not aim can reach.  A fall gets only its
-    fall term."""
+    kick that follows the desired distance and does not aim can reach.  With
+    ``max_turn_deg`` each kick may also be turned by up to that much towards each target, for
+    free: what a kick with that much aim could reach.  A fall gets only its fall term."""
     th = np.radians(directions_deg)[:, None] * np.ones_like(desired)[None, :]
     d0 = np.ones_like(th) * desired[None, :]
     turn = th.ravel()[None, :] - np.radians(kicked_deg)[:, None]
+    limit = np.radians(max_turn_deg)
+    turn = turn - np.clip(turn, -limit, limit)
     d0 = d0.ravel()[None, :]
     x = np.clip(d0 * np.cos(turn), 0.0, distance[:, None])
     miss = np.sqrt(np.maximum(d0 ** 2 + x ** 2 - 2 * d0 * x * np.cos(turn), 0.0))
@@ -120,6 +124,11 @@ def main() -> None:
           f" deg x {DISTANCES[0]:g}..{DISTANCES[1]:g} m targets: {as_kicked:.1f}")
     print(f"  the same kicks in their own directions, each cut to the best length for every "
           f"target (follows the distance, does not aim): {follows:.1f}")
+    turns = [distance_only_reward(distance, np.array([r[6] for r in rows]), stable, fell,
+                                  np.linspace(*DIRECTIONS, 13), np.linspace(*DISTANCES, 15), a)
+             for a in TURNS]
+    print("  the same, each kick turned for free by up to " + ", ".join(
+        f"{a:g} deg: {t:.1f}" for a, t in zip(TURNS, turns)))
     print(f"  a kick must reach {needed_distance():.2f} m every time for a mean reward of "
           f"{TARGET:g}")
     print(f"  the paper's ~8.5 m straight kick would allow "

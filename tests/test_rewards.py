@@ -81,3 +81,7 @@ def test_distance_only_score_lies_between_as_kicked_and_the_oracle():
     follows = distance_only_reward(dist, kicked, stable, fell, dirs, desired)
     assert as_kicked_reward(ends, stable, fell, dirs, desired) <= follows + 1e-9
     assert follows < oracle_reward(dist, stable, fell, desired)
+    turned = [distance_only_reward(dist, kicked, stable, fell, dirs, desired, a)
+              for a in (10.0, 90.0)]
+    assert follows <= turned[0] <= turned[1]
+    assert turned[1] == pytest.approx(oracle_reward(dist, stable, fell, desired))
