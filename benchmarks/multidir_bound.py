@@ -40,10 +40,7 @@ def oracle_reward(distance: np.ndarray, stable: np.ndarray, fell: np.ndarray,
     A kick that fell gets only the fall term (the profiles give no distance credit on a fall).
     """
     reach = np.minimum(distance[:, None], desired[None, :]) / desired[None, :]
-    accuracy = np.where(fell[:, None], 0.0, reach)
-    fall = np.array([fall_term(int(s)) for s in stable])[:, None]
-    reward = MULTIDIR_WEIGHTS["accuracy"] * accuracy + MULTIDIR_WEIGHTS["fall"] * fall
-    return float(reward.mean())
+    return _mean_reward(reach, stable, fell)
 
 
 def as_kicked_reward(ends: np.ndarray, stable: np.ndarray, fell: np.ndarray,
@@ -55,10 +52,7 @@ def as_kicked_reward(ends: np.ndarray, stable: np.ndarray, fell: np.ndarray,
     ty = (desired[None, :] * np.sin(th[:, None])).ravel()
     d0 = np.broadcast_to(desired[None, :], (len(th), len(desired))).ravel()
     miss = np.hypot(ends[:, 0:1] - tx[None, :], ends[:, 1:2] - ty[None, :])
-    accuracy = np.where(fell[:, None], 0.0, (d0[None, :] - miss) / d0[None, :])
-    fall = np.array([fall_term(int(s)) for s in stable])[:, None]
-    reward = MULTIDIR_WEIGHTS["accuracy"] * accuracy + MULTIDIR_WEIGHTS["fall"] * fall
-    return float(reward.mean())
+    return _mean_reward((d0[None, :] - miss) / d0[None, :], stable, fell)
 
 
 def distance_only_reward(distance: np.ndarray, kicked_deg: np.ndarray, stable: np.ndarray,
@@ -77,10 +71,16 @@ def distance_only_reward(distance: np.ndarray, kicked_deg: np.ndarray, stable: n
     d0 = d0.ravel()[None, :]
     x = np.clip(d0 * np.cos(turn), 0.0, distance[:, None])
     miss = np.sqrt(np.maximum(d0 ** 2 + x ** 2 - 2 * d0 * x * np.cos(turn), 0.0))
-    accuracy = np.where(fell[:, None], 0.0, (d0 - miss) / d0)
+    return _mean_reward((d0 - miss) / d0, stable, fell)
+
+
+def _mean_reward(accuracy: np.ndarray, stable: np.ndarray, fell: np.ndarray) -> float:
+    """Mean multidir reward of per-kick (rows) x per-target accuracies; a fall earns only its
+    fall term."""
     fall = np.array([fall_term(int(s)) for s in stable])[:, None]
-    reward = MULTIDIR_WEIGHTS["accuracy"] * accuracy + MULTIDIR_WEIGHTS["fall"] * fall
-    return float(reward.mean())
+    accuracy = np.where(fell[:, None], 0.0, accuracy)
+    return float((MULTIDIR_WEIGHTS["accuracy"] * accuracy
+                  + MULTIDIR_WEIGHTS["fall"] * fall).mean())
 
 
 def needed_distance(target: float = TARGET) -> float:
@@ -112,10 +112,11 @@ def main() -> None:
     desired = np.linspace(*DISTANCES, 71)
     bound = oracle_reward(distance, stable, fell, desired)
     ends = np.array([[r[4], r[5]] for r in rows])
-    as_kicked = as_kicked_reward(ends, stable, fell, np.linspace(*DIRECTIONS, 13),
-                                 np.linspace(*DISTANCES, 15))
-    follows = distance_only_reward(distance, np.array([r[6] for r in rows]), stable, fell,
-                                   np.linspace(*DIRECTIONS, 13), np.linspace(*DISTANCES, 15))
+    grid = (np.linspace(*DIRECTIONS, 13), np.linspace(*DISTANCES, 15))
+    as_kicked = as_kicked_reward(ends, stable, fell, *grid)
+    kicked = np.array([r[6] for r in rows])
+    follows, *turns = (distance_only_reward(distance, kicked, stable, fell, *grid, a)
+                       for a in (0.0, *TURNS))
     print(f"straight kick {args.kick}: {len(rows)} kicks, mean {distance.mean():.2f} m, "
           f"falls {100 * fell.mean():.1f}%")
     print(f"  oracle multidir reward (aimed exactly, {DISTANCES[0]:g}..{DISTANCES[1]:g} m): "
@@ -124,9 +125,6 @@ def main() -> None:
           f" deg x {DISTANCES[0]:g}..{DISTANCES[1]:g} m targets: {as_kicked:.1f}")
     print(f"  the same kicks in their own directions, each cut to the best length for every "
           f"target (follows the distance, does not aim): {follows:.1f}")
-    turns = [distance_only_reward(distance, np.array([r[6] for r in rows]), stable, fell,
-                                  np.linspace(*DIRECTIONS, 13), np.linspace(*DISTANCES, 15), a)
-             for a in TURNS]
     print("  the same, each kick turned for free by up to " + ", ".join(
         f"{a:g} deg: {t:.1f}" for a, t in zip(TURNS, turns)))
     print(f"  a kick must reach {needed_distance():.2f} m every time for a mean reward of "

@@ -32,6 +32,7 @@ from benchmarks.search import (
     search_options_ok,
     write_kick_file,
 )
+from benchmarks.trained_kicks import aim_slope
 from kicklab.env import make_env
 from kicklab.episodes import run_episode
 from kicklab.kicks import load_kick
@@ -42,7 +43,6 @@ TUNE_FIRST, TEST_FIRST = 950_000_000, 960_000_000
 DEFAULT_KICK = "trained/ppo-straight-2/kicks/update-00742.kick"
 TUNE_BAND, TEST_BAND = (-45.0, 45.0), (-30.0, 30.0)
 DISTANCES = (3.0, 10.0)
-FIELD = {"aim_left": "left", "aim_right": "right", "shorten": "shorten"}
 
 _worker: dict = {}
 
@@ -62,11 +62,11 @@ def entries(robot: str, legs: str, kinds: str) -> list[str]:
 def aim_kick(base, layout: list[tuple[str, str]], x: np.ndarray, start: Aim,
              name: str = "ppo-aim") -> ReachKick:
     """``start``'s tables with the (table, key) entries of ``layout`` set from ``x``."""
-    tables = {k: dict(getattr(start, FIELD[k])) for k in AIM_TABLES}
+    tables = {t: dict(getattr(start, t)) for t in AIM_TABLES}
     for (table, key), g in zip(layout, np.asarray(x, dtype=float)):
         tables[table][key] = float(g)
     return ReachKick(name, base, {}, 0.5, 0.5,
-                     aim=Aim(*(tables[k] for k in AIM_TABLES), start.full_deg, start.distances))
+                     aim=Aim(**tables, full_deg=start.full_deg, distances=start.distances))
 
 
 def _init(kick_ref: str, layout: list[tuple[str, str]], start: Aim) -> None:
@@ -103,16 +103,11 @@ def evaluate(pool, x_list: list[np.ndarray], band, seeds: list[int],
 def describe(rows: np.ndarray) -> str:
     """Mean reward, falls and aim slopes of ``_rows``."""
     up = rows[:, 1] == 0
-    d_slope = _slope(rows[up, 3], rows[up, 2])
-    l_slope = _slope(rows[up, 5], rows[up, 4])
+    d_slope = aim_slope(rows[up, 3], rows[up, 2])
+    l_slope = aim_slope(rows[up, 5], rows[up, 4])
     err = np.mean(np.abs(rows[up, 2] - rows[up, 3]))
     return (f"reward {rows[:, 0].mean():.2f}, falls {100 * (1 - up.mean()):.1f}%, direction "
             f"slope {d_slope:.2f}, distance slope {l_slope:.2f}, direction error {err:.1f} deg")
-
-
-def _slope(x: np.ndarray, y: np.ndarray) -> float:
-    dx = x - x.mean()
-    return float(np.dot(dx, y - y.mean()) / np.dot(dx, dx))
 
 
 def aim_toml(name: str, base: str, aim: Aim, made_by: str) -> str:
@@ -123,7 +118,7 @@ def aim_toml(name: str, base: str, aim: Aim, made_by: str) -> str:
              f"aim_distances = [{aim.distances[0]!r}, {aim.distances[1]!r}]",
              f"made_by = {json.dumps(made_by)}"]
     for table in AIM_TABLES:
-        gains = {k: g for k, g in getattr(aim, FIELD[table]).items() if round(g, 4)}
+        gains = {k: g for k, g in getattr(aim, table).items() if round(g, 4)}
         if gains:
             lines += ["", f"[{table}]"] + [f"{k} = {round(g, 4)!r}" for k, g in gains.items()]
     return "\n".join(lines) + "\n"
@@ -153,6 +148,8 @@ def main() -> None:
                  "--distances LO HI with 0 < LO < HI")
     if args.start:
         first = load_kick(args.start)
+        if not isinstance(first, ReachKick):
+            ap.error(f"--start {args.start}: not an aim (reach) kick file")
         kick_ref, start = str(first.base_path), first.aim
     else:
         kick_ref, start = args.kick, Aim(distances=tuple(args.distances))
@@ -163,7 +160,7 @@ def main() -> None:
         ap.error(f"--keys: {sorted(set(keys) - legal)[0]} is not a leg joint's angle or "
                  "_speed entry")
     layout = [(t, k) for t in dict.fromkeys(args.tables) for k in dict.fromkeys(keys)]
-    x0 = np.array([getattr(start, FIELD[t]).get(k, 0.0) for t, k in layout])
+    x0 = np.array([getattr(start, t).get(k, 0.0) for t, k in layout])
     tune = list(range(TUNE_FIRST, TUNE_FIRST + args.episodes))
     test = list(range(TEST_FIRST, TEST_FIRST + args.test_episodes))
     ctx = mp.get_context("forkserver")
@@ -185,7 +182,7 @@ def main() -> None:
     print(f"kept the {'best candidate' if pick is best else 'CMA-ES mean'}")
     kick = aim_kick(base, layout, pick, start, args.name)
     for t in AIM_TABLES:
-        gains = getattr(kick.aim, FIELD[t])
+        gains = getattr(kick.aim, t)
         if gains:
             print(f"{t}: " + ", ".join(f"{e} {g:+.3f}" for e, g in gains.items()))
     if args.out:

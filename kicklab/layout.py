@@ -77,6 +77,16 @@ def obs_fields(spec: RobotSpec) -> dict[str, Field]:
     return out
 
 
+#: the observation holds the desired kick distance times this (m -> tenths of 10 m)
+DISTANCE_SCALE = 0.1
+
+
+def task_columns(spec: RobotSpec) -> tuple[int, int]:
+    """Observation indices of the desired direction and the (scaled) desired distance."""
+    fields = obs_fields(spec)
+    return fields["direction"].start, fields["distance"].start
+
+
 def obs_size(spec: RobotSpec) -> int:
     """Length of the observation vector (120 for NAOToe, 92 for NAO)."""
     return sum(size for _, size in _sizes(spec))
@@ -137,7 +147,7 @@ class ObservationBuilder:
         self._prev = raw
         up, ball = p.torso_up, p.ball_rel
         tail = np.array((counter, up[0], up[1], math.atan2(-ball[0], ball[1]), direction,
-                         distance / 10))
+                         distance * DISTANCE_SCALE))
         return np.concatenate((raw, deriv, tail))[self._order_idx].astype(np.float32)
 
     def _raw_sizes(self) -> list[int]:

@@ -33,7 +33,7 @@ from kicklab.kickfile import (
     read_kick_file,
     save_kick_file,
 )
-from kicklab.layout import LAYOUT_VERSION, obs_fields
+from kicklab.layout import DISTANCE_SCALE, LAYOUT_VERSION, task_columns
 from kicklab.profiles import Profile, load_profile
 from kicklab.robot import get_robot
 
@@ -308,15 +308,14 @@ def open_task_inputs(model, norm, profile: Profile) -> None:
     observations) were constant in the straight task, so their first-layer weights never
     trained and their normaliser variance sits at its floor.  Zero those weights (the kick acts
     exactly as before, whatever the inputs) and give the normaliser the task's uniform ranges."""
-    fields = obs_fields(get_robot(profile.robot))
-    cols = [fields["direction"].start, fields["distance"].start]
+    cols = list(task_columns(get_robot(profile.robot)))
     extractor = model.policy.mlp_extractor
     with torch.no_grad():
         for net in (extractor.policy_net, extractor.value_net):
             net[0].weight[:, cols] = 0.0
     if norm.enabled:
         lo, hi = (math.radians(a) for a in profile.directions)
-        dlo, dhi = (d / 10 for d in profile.distances)  # the observation holds distance / 10
+        dlo, dhi = (d * DISTANCE_SCALE for d in profile.distances)
         norm.rms.mean[cols] = ((lo + hi) / 2, (dlo + dhi) / 2)
         norm.rms.var[cols] = ((hi - lo) ** 2 / 12, (dhi - dlo) ** 2 / 12)
 

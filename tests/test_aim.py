@@ -36,7 +36,7 @@ def _obs(env, direction_deg: float, distance: float) -> np.ndarray:
 
 
 def _aim_kick(base) -> ReachKick:
-    aim = Aim(left={"rle2": 0.2}, right={"lle2": -0.1}, shorten={"rle4": 0.3},
+    aim = Aim(aim_left={"rle2": 0.2}, aim_right={"lle2": -0.1}, shorten={"rle4": 0.3},
               full_deg=40.0, distances=(3.0, 10.0))
     return ReachKick("a", base, {}, 0.5, 0.5, aim=aim)
 
@@ -86,7 +86,7 @@ def test_aim_file_loads_and_is_a_multidir_kick(tmp_path):
                     '[shorten]\nrle4 = -0.2\n')
     kick = load_kick(str(path))
     assert kick.meta["task"] == "multidir" and kick.aim.full_deg == 30.0
-    assert kick.aim.left == {"rle2": 0.1} and kick.aim.shorten == {"rle4": -0.2}
+    assert kick.aim.aim_left == {"rle2": 0.1} and kick.aim.shorten == {"rle4": -0.2}
 
 
 @pytest.mark.parametrize("body,where", [
@@ -123,4 +123,4 @@ def test_tune_aim_file_round_trips(tmp_path, ppo):
     back = load_kick(str(path))
     assert back.aim == kick.aim
     assert back._aim["shorten"][2 * back._leg.index("rle4") + 1] == -0.5
-    assert back._aim["left"][2 * back._leg.index("rle2")] == 0.1
+    assert back._aim["aim_left"][2 * back._leg.index("rle2")] == 0.1

@@ -30,7 +30,7 @@ from kicklab.kickfile import (
     normaliser_stats,
     read_kick_file,
 )
-from kicklab.layout import LAYOUT_VERSION, ActionMap, obs_fields
+from kicklab.layout import DISTANCE_SCALE, LAYOUT_VERSION, ActionMap, task_columns
 from kicklab.robot import get_robot
 
 ACTIVATIONS: dict[str, type[torch.nn.Module]] = {"tanh": torch.nn.Tanh, "relu": torch.nn.ReLU}
@@ -112,6 +112,5 @@ class PolicyKick:
 
 def straight_inputs(robot: str) -> tuple[list[int], np.ndarray]:
     """(columns, values) of the desired direction and distance as the straight task sets them."""
-    fields = obs_fields(get_robot(robot))
-    cols = [fields["direction"].start, fields["distance"].start]
-    return cols, np.array([STRAIGHT_DIRECTION, STRAIGHT_DISTANCE / 10])
+    cols = list(task_columns(get_robot(robot)))
+    return cols, np.array([STRAIGHT_DIRECTION, STRAIGHT_DISTANCE * DISTANCE_SCALE])

@@ -45,7 +45,7 @@ from pathlib import Path
 import numpy as np
 
 from kicklab.errors import KicklabError
-from kicklab.layout import ActionMap, obs_fields
+from kicklab.layout import DISTANCE_SCALE, ActionMap, obs_fields, task_columns
 from kicklab.robot import get_robot
 
 #: the largest |gain| a reach file may give (action units; the action range is -1..1)
@@ -61,18 +61,19 @@ KEYS = {"name", "robot", "description", "made_by", "base", "aim_full", "aim_dist
 class Aim:
     """Offsets by the desired direction and distance (the multi-directional task's inputs)."""
 
-    left: dict[str, float] = field(default_factory=dict)   #: at +full_deg (left)
-    right: dict[str, float] = field(default_factory=dict)  #: at -full_deg (right)
+    aim_left: dict[str, float] = field(default_factory=dict)   #: at +full_deg (left)
+    aim_right: dict[str, float] = field(default_factory=dict)  #: at -full_deg (right)
     shorten: dict[str, float] = field(default_factory=dict)  #: at the shortest distance
     full_deg: float = 45.0
     distances: tuple[float, float] = (3.0, 10.0)
 
     def weights(self, direction_rad: float, distance_m: float) -> dict[str, float]:
-        """How much of each table applies for this desired direction and distance."""
+        """How much of each table (by its name in AIM_TABLES) applies for this desired
+        direction and distance."""
         turn = min(1.0, abs(math.degrees(direction_rad)) / self.full_deg)
         lo, hi = self.distances
-        return {"left": turn if direction_rad > 0 else 0.0,
-                "right": turn if direction_rad < 0 else 0.0,
+        return {"aim_left": turn if direction_rad > 0 else 0.0,
+                "aim_right": turn if direction_rad < 0 else 0.0,
                 "shorten": float(np.clip((hi - distance_m) / (hi - lo), 0.0, 1.0))}
 
 
@@ -86,21 +87,20 @@ class ReachKick:
         self.reach_ref, self.reach_span = reach_ref, reach_span
         self.gains, self.base_path, self.description = dict(gains), base_path, description
         self.aim = aim or Aim()
-        aims = any((self.aim.left, self.aim.right, self.aim.shorten))
+        aims = any(getattr(self.aim, t) for t in AIM_TABLES)
         base_task = getattr(base, "meta", {}).get("task") or "straight"
         self.meta = {"name": name, "robot": self.robot,
                      "task": "multidir" if aims else base_task}  #: what the kick is for
         spec = get_robot(self.robot)
-        fields = obs_fields(spec)
-        self._ball_forward = fields["ball"].start + 1  # torso frame: +y forward
-        self._task = (fields["direction"].start, fields["distance"].start)
+        self._ball_forward = obs_fields(spec)["ball"].start + 1  # torso frame: +y forward
+        self._task = task_columns(spec)
         self._leg = [j.effector for j in spec.joints if j.group == "leg"]
         self._gain = self._vector(self.gains)
-        self._aim = {k: self._vector(getattr(self.aim, k)) for k in ("left", "right", "shorten")}
+        self._aim = {t: self._vector(getattr(self.aim, t)) for t in AIM_TABLES}
         self._offset = np.zeros_like(self._gain)
 
     def _vector(self, gains: dict[str, float]) -> np.ndarray:
-        """Per-joint gains as an offset on the angle entries of the action."""
+        """Per-entry gains (``rle4`` angle, ``rle4_speed`` speed) as an action offset."""
         out = np.zeros(2 * len(self._leg))
         for key, g in gains.items():
             eff, speed = split_entry(key)
@@ -120,7 +120,8 @@ class ReachKick:
     def offset(self, obs: np.ndarray) -> np.ndarray:
         """The action offset for a kick that starts from ``obs``."""
         out = self._gain * self.ramp(obs) if self.gains else np.zeros_like(self._gain)
-        weights = self.aim.weights(float(obs[self._task[0]]), 10.0 * float(obs[self._task[1]]))
+        weights = self.aim.weights(float(obs[self._task[0]]),
+                                   float(obs[self._task[1]]) / DISTANCE_SCALE)
         for key, w in weights.items():
             if w:
                 out = out + w * self._aim[key]
@@ -209,7 +210,7 @@ def _aim(path: Path, raw: dict, robot: str) -> Aim:
     if not 0.0 < lo < hi:
         raise _fail(path, "aim_distances", f"need 0 < shortest < longest, got {dists}")
     tables = {t: _gains(path, t, raw[t], robot) if t in raw else {} for t in AIM_TABLES}
-    return Aim(tables["aim_left"], tables["aim_right"], tables["shorten"], full, (lo, hi))
+    return Aim(**tables, full_deg=full, distances=(lo, hi))
 
 
 def _gains(path: Path, table: str, raw, robot: str) -> dict[str, float]:
