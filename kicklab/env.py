@@ -204,9 +204,18 @@ def register_envs() -> None:
 
 
 def make_env(robot: str = "naotoe", task: str = "straight", with_field: bool = False,
-             **kwargs) -> KickEnv:
-    """A KickEnv; unknown robot or task names raise KicklabError listing the valid ones."""
-    return KickEnv(robot=robot, task=task, with_field=with_field, **kwargs)
+             base_kick: str | None = None, **kwargs) -> gym.Env:
+    """A KickEnv; unknown robot or task names raise KicklabError listing the valid ones.
+
+    With ``base_kick`` (a kick name or file) the env adds that kick's action to each action
+    it is given (``kicklab.kicks.residual.ResidualEnv``, for residual training)."""
+    env = KickEnv(robot=robot, task=task, with_field=with_field, **kwargs)
+    if base_kick is None:
+        return env
+    from kicklab.kicks import load_kick
+    from kicklab.kicks.residual import ResidualEnv
+
+    return ResidualEnv(env, load_kick(base_kick, robot))
 
 
 def with_scenario(params: ScenarioParams | None = None, **changes) -> ScenarioParams:

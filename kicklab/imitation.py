@@ -63,36 +63,43 @@ def kick_samples(kick: Kick, env_kwargs: dict, episodes: int, seed: int, noise: 
 
 
 def clone_into(model, norm, kick: Kick, env_kwargs: dict, episodes: int = 200, epochs: int = 200,
-               seed: int = 10_000_000, noise: float = 0.02) -> CloneReport:
+               seed: int = 10_000_000, noise: float = 0.02,
+               fit_actions: bool = True) -> CloneReport:
     """Fit ``model``'s policy mean to ``kick`` (and its value net to the returns); sets ``norm``.
 
     Half the episodes play the kick as it is, half with action noise of std ``noise``
     (labelled with the kick's own actions), so the clone also knows what to do off the
-    kick's exact path.
+    kick's exact path.  With ``fit_actions=False`` only the value net is fitted (a residual
+    run, whose policy adds to the kick instead of imitating it; ``action_mse`` is then nan).
     """
     half = episodes // 2
     clean = kick_samples(kick, env_kwargs, half, seed)
     noisy = kick_samples(kick, env_kwargs, episodes - half, seed + episodes, noise)
-    obs, actions, returns = (np.concatenate([a, b]) for a, b in zip(clean[:3], noisy[:3]))
+    obs, kick_actions, returns = (np.concatenate([a, b]) for a, b in zip(clean[:3], noisy[:3]))
     distance, falls = clean[3], clean[4]
     if norm.enabled:
         norm.rms.update(obs.astype(np.float64))
     x = torch.as_tensor(norm(obs))
     policy = model.policy
-    params = [*policy.mlp_extractor.parameters(), *policy.action_net.parameters(),
-              *policy.value_net.parameters()]
+    if fit_actions:
+        params = [*policy.mlp_extractor.parameters(), *policy.action_net.parameters(),
+                  *policy.value_net.parameters()]
+    else:
+        params = [*policy.mlp_extractor.value_net.parameters(), *policy.value_net.parameters()]
     opt = torch.optim.Adam(params, lr=1e-3)
-    y, r = torch.as_tensor(actions), torch.as_tensor(returns)
+    y, r = torch.as_tensor(kick_actions), torch.as_tensor(returns)
+    a_weight = 1.0 if fit_actions else 0.0
     gen = torch.Generator().manual_seed(seed)
     for _ in range(epochs):
         for idx in torch.randperm(len(x), generator=gen).split(256):
             a_loss, v_loss = _losses(policy, x[idx], y[idx], r[idx])
             opt.zero_grad()
-            (a_loss + 0.1 * v_loss).backward()
+            (a_weight * a_loss + 0.1 * v_loss).backward()
             opt.step()
     with torch.no_grad():
         a_loss, v_loss = _losses(policy, x, y, r)
-    return CloneReport(len(x), episodes, float(a_loss), float(v_loss), distance, falls)
+    a_mse = float(a_loss) if fit_actions else float("nan")
+    return CloneReport(len(x), episodes, a_mse, float(v_loss), distance, falls)
 
 
 def _losses(policy, x: torch.Tensor, y: torch.Tensor, r: torch.Tensor):

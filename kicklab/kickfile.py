@@ -124,16 +124,19 @@ def _check_meta(meta: Any, path: Path) -> dict[str, Any]:
 
 # --- writing and reading ---------------------------------------------------------------------
 def save_kick_file(path: str | Path, policy_state: dict[str, torch.Tensor], meta: dict,
-                   obs_rms: tuple[np.ndarray, np.ndarray] | None = None) -> None:
+                   obs_rms: tuple[np.ndarray, np.ndarray] | None = None,
+                   extra: Mapping[str, torch.Tensor] | None = None) -> None:
     """Write a kick file atomically: the policy tensors, the normaliser and the metadata.
 
     ``meta`` needs name, robot, task and action_map; obs_size, action_size and
     net_arch are read from the tensors, the rest defaults (format, kind ``ppo``,
-    layout_version, activation ``tanh``, created now).  A failed write leaves an
-    existing file at ``path`` intact and no temp file.
+    layout_version, activation ``tanh``, created now).  ``extra`` tensors (a residual
+    kick's base, ``kicklab.kicks.residual``) are stored as they are.  A failed write
+    leaves an existing file at ``path`` intact and no temp file.
     """
     full = _complete_meta(policy_state, meta, obs_rms is not None)
-    tensors = {k: v.detach().cpu().contiguous() for k, v in policy_state.items()}
+    tensors = {k: v.detach().cpu().contiguous()
+               for k, v in {**(extra or {}), **policy_state}.items()}
     if obs_rms is not None:
         for key, array in zip((OBS_RMS_MEAN, OBS_RMS_VAR), obs_rms):
             tensors[key] = torch.from_numpy(np.array(array, dtype=np.float64))

@@ -62,6 +62,7 @@ class RunFolder:
     def __init__(self, path: str | Path) -> None:
         self.path = Path(path)
         self.trust = False  #: whether the init kick may need unpickling (``--trust``)
+        self._packed_base: tuple[dict, dict] | None = None  #: a residual run's base kick
 
     # --- creating and opening -------------------------------------------------------------
     @classmethod
@@ -176,9 +177,14 @@ class RunFolder:
             if base is not None and base.suffix == ".kick":
                 self._open_weights(profile, model, norm, base, log)
                 log.info("started from the weights of %s, the base of %s", base, profile.init)
-            report = clone_into(model, norm, kick, profile.env_kwargs(),
-                                episodes=profile.clone_episodes, epochs=profile.clone_epochs)
-            log.info("initialised from kick %s by behaviour cloning: %s", profile.init, report)
+            if profile.residual:
+                zero_action_layer(model)
+            env_kwargs = {**profile.env_kwargs(), "base_kick": None}
+            report = clone_into(model, norm, kick, env_kwargs, episodes=profile.clone_episodes,
+                                epochs=profile.clone_epochs, fit_actions=not profile.residual)
+            how = "as the base of a residual policy (value net fitted)" if profile.residual \
+                else "by behaviour cloning"
+            log.info("initialised from kick %s %s: %s", profile.init, how, report)
             return
         meta = self._open_weights(profile, model, norm, path, log)
         log.info("initialised from kick %s (%s)", profile.init, meta.get("name"))
@@ -221,9 +227,20 @@ class RunFolder:
                 "metrics": {"update": state.update, "steps": state.steps,
                             "episodes": state.episodes, "wall_s": round(state.wall_s, 1),
                             **({} if stats is None else _finite(stats.row()))}}
-        save_kick_file(self.kick_path, policy_state(model), meta, norm.stats())
+        extra = None
+        if profile.residual:
+            extra, meta["base"] = self._base()
+        save_kick_file(self.kick_path, policy_state(model), meta, norm.stats(), extra)
         if profile.keep_kicks:
             self.keep_kick(state.update)
+
+    def _base(self) -> tuple[dict, dict]:
+        """The residual run's base kick as a kick file stores it (read once)."""
+        if self._packed_base is None:
+            from kicklab.kicks.residual import pack_base
+
+            self._packed_base = pack_base(kick_ref(self.profile().init))
+        return self._packed_base
 
     def keep_kick(self, update: int) -> Path:
         """Copy the kick file to ``kicks/update-NNNNN.kick`` (atomically); its path."""
@@ -320,6 +337,13 @@ def open_task_inputs(model, norm, profile: Profile) -> None:
         norm.rms.var[cols] = ((hi - lo) ** 2 / 12, (dhi - dlo) ** 2 / 12)
 
 
+def zero_action_layer(model) -> None:
+    """Zero the policy's last layer, so its mean action is 0 for every observation."""
+    with torch.no_grad():
+        model.policy.action_net.weight.zero_()
+        model.policy.action_net.bias.zero_()
+
+
 def check_init(profile: Profile, trust: bool = False,
                path: Path | None = None) -> tuple[dict, dict]:
     """The tensors and metadata of the profile's init kick (or of the kick file ``path``);
@@ -327,6 +351,9 @@ def check_init(profile: Profile, trust: bool = False,
 
     A keyframe or reach kick (TOML) has no tensors: it is checked by loading it for the robot.
     """
+    if path is None and profile.residual and kick_ref(profile.init).suffix != ".toml":
+        raise KicklabError(f"--init {profile.init}: a residual run starts from a keyframe or "
+                           "reach kick (.toml), not a trained kick")
     path = path or kick_ref(profile.init)
     if path.suffix == ".toml":
         from kicklab.kicks import load_kick
@@ -337,6 +364,10 @@ def check_init(profile: Profile, trust: bool = False,
             raise KicklabError(f"--init {profile.init}: {e}") from None
         return {}, {"robot": profile.robot}
     tensors, meta = read_kick_file(path, trust=trust)
+    if "base" in meta:
+        raise KicklabError(f"--init {profile.init}: a residual kick (a policy on top of a base "
+                           "kick) cannot start a run yet; start from its base kick with "
+                           "--set residual=true")
     if meta.get("robot") != profile.robot:
         raise KicklabError(f"--init {profile.init}: a kick for robot {meta.get('robot')!r}, "
                            f"this run trains {profile.robot!r}")

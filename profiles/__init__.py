@@ -114,6 +114,11 @@ class Profile:
     from 200 episodes fell in 9% of monitoring kicks, from 800 in 1.7% (BENCHMARKS.md)."""
     clone_epochs: int = 200
     """Passes over the cloning samples."""
+    residual: bool = False
+    """Train PPO on an action added to the ``init`` kick's (a keyframe or reach kick) instead
+    of cloning that kick: the policy's action layer starts at zero, so PPO starts from the
+    kick itself (``kicklab.kicks.residual``).  ``clone_episodes`` of the kick then fit only
+    the value net.  The run's kick files carry the base kick."""
     action_map: str = "centered"
     """How an action's angle maps onto the joint range (``kicklab.layout``): ``centered``
     (0 = start pose) makes a zero-mean initial policy stand still; ``linear`` is the paper's."""
@@ -175,7 +180,8 @@ class Profile:
                 "physics": replace(PhysicsSettings(), substeps=self.physics_substeps),
                 "start_state_uses": self.start_state_uses,
                 "scenario": with_scenario(start_x=self.start_x),
-                "fall_credit": self.fall_distance_credit}
+                "fall_credit": self.fall_distance_credit,
+                "base_kick": self.init if self.residual else None}
 
     # --- changing and writing --------------------------------------------------------------
     def with_overrides(self, **changes: Any) -> Profile:
@@ -305,6 +311,9 @@ def _check_together(p: Profile) -> None:
     """The rules that tie two fields together."""
     if p.workers > p.envs:
         raise KicklabError(f"workers must be <= envs ({p.envs}), got {p.workers}")
+    if p.residual and not p.init:
+        raise KicklabError("residual needs an init kick (--init, a keyframe or reach kick) "
+                           "to add the policy's action to")
     if p.rollout_steps % p.nminibatches:
         raise KicklabError(f"nminibatches must divide n_steps * envs ({p.rollout_steps}), "
                            f"got {p.nminibatches}")

@@ -217,6 +217,11 @@ def read_keyframe(path: str | Path) -> KeyframeKick:
         raise KicklabError(f"cannot read kick file {path}: {exc.strerror}") from None
     except tomllib.TOMLDecodeError as exc:
         raise KicklabError(f"{path.name}: not valid TOML: {exc}") from None
+    return keyframe_from_raw(path, raw)
+
+
+def keyframe_from_raw(path: Path, raw: dict) -> KeyframeKick:
+    """The keyframe kick of a parsed kick file (named ``path`` in errors), validated."""
     for key in ("name", "robot", "phase"):
         if key not in raw:
             raise _fail(path, key, "missing field")

@@ -14,6 +14,7 @@ multi-directional env asks of it.
 
 from __future__ import annotations
 
+import tomllib
 from collections.abc import Mapping
 from pathlib import Path
 from typing import Any
@@ -70,14 +71,25 @@ class PolicyKick:
         self._fixed = straight_inputs(self.robot) if meta.get("task") == "straight" else None
 
     @classmethod
-    def from_file(cls, path: str | Path, trust: bool = False) -> PolicyKick:
-        """The kick of a ``.kick`` file (or, trusted, an SB3 ``.zip``) for this layout."""
+    def from_file(cls, path: str | Path, trust: bool = False):
+        """The kick of a ``.kick`` file (or, trusted, an SB3 ``.zip``) for this layout: a
+        ``PolicyKick``, or a ``ResidualKick`` on the base the file carries."""
+        from kicklab.kicks.residual import ResidualKick, own_tensors, unpack_base
+
         tensors, meta = read_kick_file(path, trust=trust)
         if meta["layout_version"] != LAYOUT_VERSION:
             raise KicklabError(f"kick file {path} uses observation layout "
                                f"{meta['layout_version']}; this kicklab uses layout "
                                f"{LAYOUT_VERSION}: retrain the kick")
-        return cls(tensors, meta)
+        if "base" not in meta:
+            return cls(tensors, meta)
+        try:
+            base = unpack_base(tensors, meta["base"])
+        except (KeyError, TypeError, tomllib.TOMLDecodeError) as e:
+            raise KicklabError(f"kick file {path}: its base kick is damaged ({e!r})") from None
+        except KicklabError as e:
+            raise KicklabError(f"kick file {path}: its base kick: {e}") from None
+        return ResidualKick(base, cls(own_tensors(tensors), meta))
 
     def reset(self, actions: ActionMap) -> None:
         """Check that the env maps actions as the kick was trained with."""

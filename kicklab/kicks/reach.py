@@ -154,16 +154,18 @@ def is_reach_file(path: Path) -> bool:
 
 def read_reach(path: Path, trust: bool = False) -> ReachKick:
     """The reach kick of ``path`` with its base kick loaded (``trust`` as in ``load_kick``)."""
-    from kicklab.kicks import bundled_kicks, load_kick
+    from kicklab.kicks import load_kick
 
     raw = tomllib.loads(path.read_text())
-    unknown = set(raw) - KEYS
-    if unknown:
-        raise _fail(path, sorted(unknown)[0], f"unknown key; valid keys: {', '.join(sorted(KEYS))}")
-    for key in ("name", "base"):
-        if key not in raw:
-            raise _fail(path, key, "missing field")
-    ref, span = _reach_fields(path, raw)
+    base_file = base_file_of(path, raw)
+    return reach_from_raw(path, raw, load_kick(str(base_file), trust=trust), base_file)
+
+
+def base_file_of(path: Path, raw: dict) -> Path:
+    """The base kick file a reach file names: next to it, or a bundled kick."""
+    from kicklab.kicks import bundled_kicks
+
+    _check_keys(path, raw)
     base_ref = str(raw["base"])
     base_file = path.parent / base_ref
     base_file = base_file if base_file.exists() else bundled_kicks().get(base_ref)
@@ -171,7 +173,22 @@ def read_reach(path: Path, trust: bool = False) -> ReachKick:
         raise _fail(path, "base", f"{base_ref!r} is neither a file next to it nor a bundled kick")
     if base_file.suffix == ".toml" and is_reach_file(base_file):
         raise _fail(path, "base", f"{base_ref} is a reach kick itself; give a plain kick")
-    base = load_kick(str(base_file), trust=trust)
+    return base_file
+
+
+def _check_keys(path: Path, raw: dict) -> None:
+    unknown = set(raw) - KEYS
+    if unknown:
+        raise _fail(path, sorted(unknown)[0], f"unknown key; valid keys: {', '.join(sorted(KEYS))}")
+    for key in ("name", "base"):
+        if key not in raw:
+            raise _fail(path, key, "missing field")
+
+
+def reach_from_raw(path: Path, raw: dict, base, base_file: Path | None = None) -> ReachKick:
+    """The reach kick of a parsed reach file (named ``path`` in errors) on ``base``."""
+    _check_keys(path, raw)
+    ref, span = _reach_fields(path, raw)
     if "robot" in raw and str(raw["robot"]) != base.robot:
         raise _fail(path, "robot", f"{raw['robot']!r}, but the base kick is for {base.robot!r}")
     gains = _gains(path, "gain", raw["gain"], base.robot) if "gain" in raw else {}

@@ -134,6 +134,45 @@ def test_multidir_init_from_an_aim_kick_opens_the_task_inputs(quick_run, runner,
     assert "inputs opened" in log and "by behaviour cloning" in log
 
 
+def test_residual_run_adds_to_its_base_and_ships_it(quick_run, runner, tmp_path):
+    """--set residual=true with a reach kick trains on top of the kick (no cloning) and the
+    run's kick file carries the base: it loads after the reach file is gone."""
+    from kicklab.kicks.residual import ResidualKick
+
+    reach = tmp_path / "reach.toml"
+    reach.write_text(f'name = "r"\nbase = "{quick_run / "kick.kick"}"\nreach_ref = 0.2\n'
+                     'reach_span = 0.05\n[gain]\nrle1 = 0.1\n')
+    result = runner.invoke(cli, [*QUICK, "--name", "res", "--steps", "128", "--init", str(reach),
+                                 "--set", "residual=true", "--set", "clone_episodes=8",
+                                 "--set", "clone_epochs=5"])
+    assert result.exit_code == 0, result.output
+    log = Path("runs/res/train.log").read_text()
+    assert "residual policy" in log and "by behaviour cloning" not in log
+    reach.unlink()
+    kick = load_kick("runs/res/kick.kick")
+    assert isinstance(kick, ResidualKick) and kick.base.name == "r"
+
+
+def test_init_refuses_a_residual_kick(runner, tmp_path):
+    """--init with a residual kick file is a one-line error pointing at its base."""
+    from kicklab.kickfile import read_kick_file, save_kick_file
+    from kicklab.kicks import bundled_kicks
+
+    tensors, meta = read_kick_file(bundled_kicks()["ppo"])
+    own = {k: v for k, v in tensors.items() if not k.startswith("obs_rms")}
+    save_kick_file(tmp_path / "r.kick", own, {**meta, "base": {"kind": "keyframe", "toml": ""}})
+    result = runner.invoke(cli, [*QUICK, "--name", "ri", "--init", str(tmp_path / "r.kick")])
+    assert_one_line_error(result, "residual kick", "--set residual=true")
+
+
+def test_residual_run_refuses_a_trained_init(quick_run, runner):
+    """A residual run needs a keyframe or reach kick to add to: a .kick init is one line."""
+    result = runner.invoke(cli, [*QUICK, "--name", "rb", "--steps", "128", "--init",
+                                 str(quick_run / "kick.kick"), "--set", "residual=true"])
+    assert_one_line_error(result, "residual run starts from a keyframe or reach kick")
+    assert not Path("runs/rb").exists()
+
+
 def test_ctrl_c_saves_a_valid_kick(tmp_path):
     """SIGINT to a running `kicklab train` saves a checkpoint and the kick, then exits 0."""
     proc = subprocess.Popen([sys.executable, "-m", "kicklab.cli", *QUICK, "--name", "c",

@@ -1,0 +1,163 @@
+"""Invariants of residual kicks: a zero residual plays the base kick exactly, in the training
+env and as a kick file, and the kick file plays without the files it was trained from."""
+
+from __future__ import annotations
+
+import shutil
+
+import numpy as np
+import pytest
+import torch
+
+from kicklab.env import make_env
+from kicklab.errors import KicklabError
+from kicklab.kickfile import read_kick_file, save_kick_file
+from kicklab.kicks import load_kick
+from kicklab.kicks.policy import PolicyKick
+from kicklab.kicks.residual import ResidualKick, combine, pack_base
+from kicklab.profiles import Profile
+
+SEEDS = (3, 4)
+
+
+@pytest.fixture(scope="module")
+def ppo_file():
+    """The bundled straight kick's file (tensors, metadata)."""
+    from kicklab.kicks import bundled_kicks
+
+    return read_kick_file(bundled_kicks()["ppo"])
+
+
+def _zero_policy(tensors: dict, meta: dict) -> PolicyKick:
+    own = {k: v.clone() for k, v in tensors.items()}
+    own["action_net.weight"].zero_()
+    own["action_net.bias"].zero_()
+    return PolicyKick(own, meta)
+
+
+def _episode(env, kick, seed: int, residual: bool) -> dict:
+    """Play one episode: ``kick`` itself, or zero actions through a ResidualEnv on it."""
+    obs, _ = env.reset(seed=seed)
+    kick.reset(env.actions)
+    done, cycle, info = False, 0, {}
+    while not done:
+        action = np.zeros(env.action_space.shape, np.float32) if residual else kick.act(obs, cycle)
+        obs, _, done, _, info = env.step(action)
+        cycle += 1
+    return info
+
+
+def test_combine_clips_the_residual_and_the_sum():
+    """The env action is clip(base + clip(residual)), in float32."""
+    out = combine(np.array([0.9, 0.0, 0.5]), np.array([0.5, 3.0, -0.2]))
+    assert out.dtype == np.float32
+    assert np.allclose(out, [1.0, 1.0, 0.3])
+
+
+def test_zero_actions_in_a_residual_env_play_the_base_kick():
+    """With zero residual actions, a ResidualEnv's episode is the base kick's own episode."""
+    plain, wrapped = make_env("naotoe", "straight"), make_env("naotoe", "straight",
+                                                              base_kick="keyframe")
+    try:
+        kick = load_kick("keyframe")
+        for seed in SEEDS:
+            a, b = _episode(plain, kick, seed, False), _episode(wrapped, kick, seed, True)
+            assert a["distance"] == b["distance"] and a["fell"] == b["fell"]
+    finally:
+        plain.close()
+        wrapped.close()
+
+
+def test_zero_policy_residual_kick_acts_as_its_base(ppo_file):
+    """A residual kick whose policy outputs zero acts exactly as its base kick."""
+    env = make_env("naotoe", "straight")
+    try:
+        base = load_kick("keyframe")
+        kick = ResidualKick(load_kick("keyframe"), _zero_policy(*ppo_file))
+        obs, _ = env.reset(seed=SEEDS[0])
+        base.reset(env.actions)
+        kick.reset(env.actions)
+        for cycle in range(3):
+            assert np.array_equal(kick.act(obs, cycle), base.act(obs, cycle).astype(np.float32))
+    finally:
+        env.close()
+
+
+def test_kick_file_carries_its_base(ppo_file, tmp_path):
+    """A residual kick file on a reach kick plays the same without the reach file or its
+    trained base kick on disk."""
+    tensors, meta = ppo_file
+    folder = tmp_path / "src"
+    folder.mkdir()
+    from kicklab.kicks import bundled_kicks
+
+    shutil.copy(bundled_kicks()["ppo"], folder / "base.kick")
+    reach = folder / "reach.toml"
+    reach.write_text('name = "r"\nbase = "base.kick"\nreach_ref = 0.2\nreach_span = 0.05\n'
+                     '[gain]\nrle4 = 0.1\n')
+    extra, spec = pack_base(reach)
+    own = {k: v for k, v in tensors.items() if not k.startswith("obs_rms")}
+    own = {k: v * 0.5 if k.startswith("action_net") else v for k, v in own.items()}
+    stats = (tensors["obs_rms.mean"].numpy(), tensors["obs_rms.var"].numpy())
+    path = tmp_path / "res.kick"
+    save_kick_file(path, own, {**meta, "name": "res", "base": spec}, stats, extra)
+    env = make_env("naotoe", "straight")
+    try:
+        obs, _ = env.reset(seed=SEEDS[1])
+        before = load_kick(str(path))
+        before.reset(env.actions)
+        expected = [before.act(obs, c) for c in range(3)]
+        shutil.rmtree(folder)
+        after = load_kick(str(path))
+        assert isinstance(after, ResidualKick)
+        after.reset(env.actions)
+        for c in range(3):
+            assert np.array_equal(after.act(obs, c), expected[c])
+        assert not np.array_equal(expected[0], after.base.act(obs, 0))  # the policy adds
+    finally:
+        env.close()
+
+
+def test_a_damaged_base_is_a_one_line_error(ppo_file, tmp_path):
+    """A kick file whose base entry is unreadable is refused with a KicklabError naming it."""
+    tensors, meta = ppo_file
+    own = {k: v for k, v in tensors.items() if not k.startswith("obs_rms")}
+    path = tmp_path / "bad.kick"
+    save_kick_file(path, own, {**meta, "base": {"kind": "spline"}})
+    with pytest.raises(KicklabError, match="bad.kick.*base"):
+        load_kick(str(path))
+
+
+def test_a_residual_base_cannot_be_residual(ppo_file, tmp_path):
+    """pack_base refuses a residual kick file as a base."""
+    tensors, meta = ppo_file
+    own = {k: v for k, v in tensors.items() if not k.startswith("obs_rms")}
+    path = tmp_path / "r.kick"
+    save_kick_file(path, own, {**meta, "base": {"kind": "keyframe", "toml": ""}})
+    with pytest.raises(KicklabError, match="residual kick"):
+        pack_base(path)
+
+
+def test_a_residual_profile_needs_an_init_kick():
+    """residual = true without an init kick is a profile error."""
+    with pytest.raises(KicklabError, match="residual needs an init kick"):
+        Profile(residual=True)
+    assert Profile(residual=True, init="keyframe").env_kwargs()["base_kick"] == "keyframe"
+
+
+def test_zero_action_layer_makes_the_mean_action_zero():
+    """After zero_action_layer, the policy's deterministic action is 0 for any observation."""
+    from kicklab.runs import zero_action_layer
+    from kicklab.training import build_model
+
+    env = make_env("naotoe", "straight")
+    try:
+        model = build_model(Profile(envs=2, n_steps=8, nminibatches=1), env.observation_space,
+                            env.action_space, 0)
+        zero_action_layer(model)
+        obs = torch.randn(5, env.observation_space.shape[0])
+        with torch.no_grad():
+            mean = model.policy.get_distribution(obs).distribution.mean
+        assert torch.count_nonzero(mean) == 0
+    finally:
+        env.close()
