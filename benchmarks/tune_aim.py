@@ -36,7 +36,14 @@ from benchmarks.trained_kicks import aim_slope
 from kicklab.env import make_env
 from kicklab.episodes import run_episode
 from kicklab.kicks import load_kick
-from kicklab.kicks.reach import AIM_TABLES, SPEED_SUFFIX, Aim, ReachKick
+from kicklab.kicks.reach import (
+    AIM_TABLES,
+    SPEED_SUFFIX,
+    WINDOW_MARK,
+    Aim,
+    ReachKick,
+    split_entry,
+)
 from kicklab.robot import get_robot
 
 TUNE_FIRST, TEST_FIRST = 950_000_000, 960_000_000
@@ -120,8 +127,22 @@ def aim_toml(name: str, base: str, aim: Aim, made_by: str) -> str:
     for table in AIM_TABLES:
         gains = {k: g for k, g in getattr(aim, table).items() if round(g, 4)}
         if gains:
-            lines += ["", f"[{table}]"] + [f"{k} = {round(g, 4)!r}" for k, g in gains.items()]
+            lines += ["", f"[{table}]"] + [f"{_toml_key(k)} = {round(g, 4)!r}"
+                                           for k, g in gains.items()]
     return "\n".join(lines) + "\n"
+
+
+def _window_ok(key: str) -> bool:
+    try:
+        split_entry(key)
+    except ValueError:
+        return False
+    return True
+
+
+def _toml_key(key: str) -> str:
+    """A gain key as a TOML key: bare, or quoted when it has a cycle window (``rle2@4-8``)."""
+    return key if WINDOW_MARK not in key else json.dumps(key)
 
 
 def main() -> None:
@@ -134,8 +155,8 @@ def main() -> None:
     ap.add_argument("--legs", default="both", choices=("right", "left", "both"))
     ap.add_argument("--entries", default="angle", choices=("angle", "speed", "both"))
     ap.add_argument("--keys", nargs="+", default=None,
-                    help="tune only these gain keys per table (e.g. rle2 lle2 rle4_speed), "
-                    "instead of --legs/--entries")
+                    help="tune only these gain keys per table (e.g. rle2 lle2 rle4_speed "
+                    "rle2@4-8), instead of --legs/--entries")
     ap.add_argument("--distances", nargs=2, type=float, default=DISTANCES,
                     help="shorten applies in full at the first (m), not at all from the second")
     ap.add_argument("--processes", type=int, default=2)
@@ -156,9 +177,10 @@ def main() -> None:
     base = load_kick(kick_ref)
     keys = args.keys or entries(base.robot, args.legs, args.entries)
     legal = set(entries(base.robot, "both", "both"))
-    if set(keys) - legal:
-        ap.error(f"--keys: {sorted(set(keys) - legal)[0]} is not a leg joint's angle or "
-                 "_speed entry")
+    bad = [k for k in keys if k.partition(WINDOW_MARK)[0] not in legal or not _window_ok(k)]
+    if bad:
+        ap.error(f"--keys: {bad[0]} is not a leg joint's angle or _speed entry (with an "
+                 "optional cycle window @A-B)")
     layout = [(t, k) for t in dict.fromkeys(args.tables) for k in dict.fromkeys(keys)]
     x0 = np.array([getattr(start, t).get(k, 0.0) for t, k in layout])
     tune = list(range(TUNE_FIRST, TUNE_FIRST + args.episodes))

@@ -62,12 +62,14 @@ def test_aim_offsets_scale_with_direction_and_distance(env, ppo):
     kick = _aim_kick(ppo)
     i = {eff: 2 * k for k, eff in enumerate(kick._leg)}
     left = kick.offset(_obs(env, 50.0, 10.0))
+    assert (left == left[0]).all()  # no cycle windows: the same offset on every cycle
+    left = left[0]
     assert left[i["rle2"]] == pytest.approx(0.2) and np.count_nonzero(left) == 1
-    right = kick.offset(_obs(env, -20.0, 10.0))
+    right = kick.offset(_obs(env, -20.0, 10.0))[0]
     assert right[i["lle2"]] == pytest.approx(-0.05) and np.count_nonzero(right) == 1
-    short = kick.offset(_obs(env, 0.0, 3.0))
+    short = kick.offset(_obs(env, 0.0, 3.0))[0]
     assert short[i["rle4"]] == pytest.approx(0.3) and np.count_nonzero(short) == 1
-    assert kick.offset(_obs(env, 0.0, 6.5))[i["rle4"]] == pytest.approx(0.15)
+    assert kick.offset(_obs(env, 0.0, 6.5))[0][i["rle4"]] == pytest.approx(0.15)
     assert not kick.offset(_obs(env, 0.0, 10.0)).any()
 
 
@@ -89,7 +91,25 @@ def test_aim_file_loads_and_is_a_multidir_kick(tmp_path):
     assert kick.aim.aim_left == {"rle2": 0.1} and kick.aim.shorten == {"rle4": -0.2}
 
 
+def test_a_cycle_window_limits_an_offset_to_its_cycles(env, ppo):
+    """``rle2@4-8`` offsets cycles 4..8 only, adding to an all-cycle ``rle2`` gain."""
+    aim = Aim(aim_left={"rle2": 0.1, "rle2@4-8": 0.2})
+    kick = ReachKick("w", ppo, {}, 0.5, 0.5, aim=aim)
+    col = 2 * kick._leg.index("rle2")
+    rows = kick.offset(_obs(env, 45.0, 10.0))[:, col]
+    assert rows[4:9] == pytest.approx([0.3] * 5)
+    assert rows[:4] == pytest.approx([0.1] * 4) and rows[9:] == pytest.approx([0.1] * 9)
+    kick.reset(env.actions)
+    ppo.reset(env.actions)
+    obs = _obs(env, 45.0, 10.0)
+    kick.act(obs, 0)
+    assert kick.act(obs, 5)[col] == pytest.approx(min(1.0, ppo.act(obs, 5)[col] + 0.3), abs=1e-6)
+
+
 @pytest.mark.parametrize("body,where", [
+    ('[aim_left]\n"rle2@9-4" = 0.1\n', "aim_left.rle2@9-4"),
+    ('[aim_left]\n"rle2@3-18" = 0.1\n', "aim_left.rle2@3-18"),
+    ('[aim_left]\n"rle9@3-5" = 0.1\n', "aim_left.rle9@3-5"),
     ("aim_full = 0\n[aim_left]\nrle2 = 0.1\n", "aim_full"),
     ("aim_distances = [10.0, 3.0]\n[aim_left]\nrle2 = 0.1\n", "aim_distances"),
     ("aim_distances = 5\n[aim_left]\nrle2 = 0.1\n", "aim_distances"),
@@ -116,11 +136,11 @@ def test_tune_aim_file_round_trips(tmp_path, ppo):
     keys = entries("naotoe", "right", "both")
     assert len(keys) == 14 and all(k.startswith("rle") for k in keys)
     assert sum(k.endswith("_speed") for k in keys) == 7
-    layout = [("shorten", "rle4_speed"), ("aim_left", "rle2")]
-    kick = aim_kick(ppo, layout, [-0.5, 0.1], Aim(distances=(3.0, 6.0)))
+    layout = [("shorten", "rle4_speed"), ("aim_left", "rle2"), ("aim_right", "rle6@5-8")]
+    kick = aim_kick(ppo, layout, [-0.5, 0.1, 0.2], Aim(distances=(3.0, 6.0)))
     path = tmp_path / "aim.toml"
     path.write_text(aim_toml("a", "ppo", kick.aim, "test"))
     back = load_kick(str(path))
     assert back.aim == kick.aim
-    assert back._aim["shorten"][2 * back._leg.index("rle4") + 1] == -0.5
-    assert back._aim["aim_left"][2 * back._leg.index("rle2")] == 0.1
+    assert back._aim["shorten"][0, 2 * back._leg.index("rle4") + 1] == -0.5
+    assert back._aim["aim_left"][0, 2 * back._leg.index("rle2")] == 0.1

@@ -29,6 +29,7 @@ a file gives at least one table.  All offsets are fixed at the first learning cy
     rle2 = 0.05
     [shorten]
     rle4_speed = -0.5           # a key ending in _speed moves the joint's max-speed entry
+    "rle2@4-8" = 0.2            # @A-B: only on learning cycles A..B (0-based, inclusive)
 
 A relative ``base`` path is read from the file's folder.  ``kicklab train --init FILE``
 clones a reach kick into the policy (starting from the base kick's weights when the base
@@ -47,10 +48,12 @@ import numpy as np
 from kicklab.errors import KicklabError
 from kicklab.layout import DISTANCE_SCALE, ActionMap, obs_fields, task_columns
 from kicklab.robot import get_robot
+from kicklab.scenario import KICK_CYCLES
 
 #: the largest |gain| a reach file may give (action units; the action range is -1..1)
 MAX_GAIN = 1.0
 SPEED_SUFFIX = "_speed"  #: ``rle4_speed`` names the max-speed entry of ``rle4``'s action
+WINDOW_MARK = "@"  #: ``rle2@4-8``: the offset applies on learning cycles 4..8 only
 REACH_KEYS = ("reach_ref", "reach_span", "gain")
 AIM_TABLES = ("aim_left", "aim_right", "shorten")
 KEYS = {"name", "robot", "description", "made_by", "base", "aim_full", "aim_distances",
@@ -100,11 +103,12 @@ class ReachKick:
         self._offset = np.zeros_like(self._gain)
 
     def _vector(self, gains: dict[str, float]) -> np.ndarray:
-        """Per-entry gains (``rle4`` angle, ``rle4_speed`` speed) as an action offset."""
-        out = np.zeros(2 * len(self._leg))
+        """Per-entry gains (``rle4`` angle, ``rle4_speed`` speed, ``rle2@4-8`` on cycles 4..8
+        only) as an action offset per learning cycle (rows); gains on one entry add up."""
+        out = np.zeros((KICK_CYCLES, 2 * len(self._leg)))
         for key, g in gains.items():
-            eff, speed = split_entry(key)
-            out[2 * self._leg.index(eff) + speed] = g
+            eff, speed, cycles = split_entry(key)
+            out[cycles, 2 * self._leg.index(eff) + speed] += g
         return out
 
     def reset(self, actions: ActionMap) -> None:
@@ -118,7 +122,7 @@ class ReachKick:
         return float(np.clip((ahead - self.reach_ref) / self.reach_span, 0.0, 1.0))
 
     def offset(self, obs: np.ndarray) -> np.ndarray:
-        """The action offset for a kick that starts from ``obs``."""
+        """The action offset per learning cycle (rows) for a kick that starts from ``obs``."""
         out = self._gain * self.ramp(obs) if self.gains else np.zeros_like(self._gain)
         weights = self.aim.weights(float(obs[self._task[0]]),
                                    float(obs[self._task[1]]) / DISTANCE_SCALE)
@@ -132,16 +136,27 @@ class ReachKick:
         if cycle == 0:
             self._offset = self.offset(obs)
         action = self.base.act(obs, cycle)
-        if not self._offset.any():
+        offset = self._offset[min(cycle, KICK_CYCLES - 1)]
+        if not offset.any():
             return action
-        return np.clip(action + self._offset, -1.0, 1.0).astype(np.asarray(action).dtype)
+        return np.clip(action + offset, -1.0, 1.0).astype(np.asarray(action).dtype)
 
 
-def split_entry(key: str) -> tuple[str, int]:
-    """(joint, 0) for a target-angle key like ``rle4``, (joint, 1) for ``rle4_speed``."""
+def split_entry(key: str) -> tuple[str, int, slice]:
+    """(joint, 0, cycles) for a target-angle key like ``rle4``, (joint, 1, cycles) for
+    ``rle4_speed``; cycles are all 18, or A..B for a key ending ``@A-B``.  A bad window is a
+    ValueError."""
+    key, mark, window = key.partition(WINDOW_MARK)
+    cycles = slice(0, KICK_CYCLES)
+    if mark:
+        lo, dash, hi = window.partition("-")
+        if not (dash and lo.isdigit() and hi.isdigit() and int(lo) <= int(hi) < KICK_CYCLES):
+            raise ValueError(f"cycle window {window!r}: expected A-B with 0 <= A <= B <= "
+                             f"{KICK_CYCLES - 1}")
+        cycles = slice(int(lo), int(hi) + 1)
     if key.endswith(SPEED_SUFFIX):
-        return key[: -len(SPEED_SUFFIX)], 1
-    return key, 0
+        return key[: -len(SPEED_SUFFIX)], 1, cycles
+    return key, 0, cycles
 
 
 def is_reach_file(path: Path) -> bool:
@@ -236,7 +251,11 @@ def _gains(path: Path, table: str, raw, robot: str) -> dict[str, float]:
     leg = {j.effector for j in get_robot(robot).joints if j.group == "leg"}
     out = {}
     for eff, value in raw.items():
-        if split_entry(eff)[0] not in leg:
+        try:
+            joint = split_entry(eff)[0]
+        except ValueError as e:
+            raise _fail(path, f"{table}.{eff}", str(e)) from None
+        if joint not in leg:
             raise _fail(path, f"{table}.{eff}", f"not a leg joint of {robot}: "
                         f"{', '.join(sorted(leg))}")
         g = _number(path, f"{table}.{eff}", value)
