@@ -76,6 +76,7 @@ class RunFolder:
         run.trust = trust
         if profile.init:
             check_init(profile, trust)
+            profile = residual_if_needed(profile)
         if (run.path / "profile.toml").exists():
             raise KicklabError(f"run {run.path} exists; resume it with --resume {run.path} "
                                "or pick another --name")
@@ -168,6 +169,11 @@ class RunFolder:
     def _init_from(self, profile: Profile, model, norm, log: logging.Logger) -> None:
         """Start from a trained kick's weights, or clone a keyframe kick into the policy."""
         path = kick_ref(profile.init)
+        if path.suffix == ".kick" and profile.residual:  # a residual kick goes on as one
+            meta = self._open_weights(profile, model, norm, path, log)
+            log.info("initialised from residual kick %s (%s): PPO goes on adding to its base",
+                     profile.init, meta.get("name"))
+            return
         if path.suffix == ".toml":
             from kicklab.imitation import clone_into
             from kicklab.kicks import load_kick
@@ -201,7 +207,10 @@ class RunFolder:
 
     def _load_weights(self, profile: Profile, model, norm, path: Path) -> dict:
         """Load a trained kick file's policy weights (and normaliser stats); its metadata."""
+        from kicklab.kicks.residual import own_tensors
+
         tensors, meta = check_init(profile, self.trust, path)
+        tensors = own_tensors(tensors)  # a residual kick's base is not the policy's
         load_policy_state(model, tensors, meta)
         if norm.enabled:
             load_obs_stats(norm.rms, tensors)
@@ -337,6 +346,16 @@ def open_task_inputs(model, norm, profile: Profile) -> None:
         norm.rms.var[cols] = ((hi - lo) ** 2 / 12, (dhi - dlo) ** 2 / 12)
 
 
+def residual_if_needed(profile: Profile) -> Profile:
+    """The profile, made residual when its init kick is a residual kick file: a run from one
+    goes on adding to that kick's base (a plain policy cannot hold base + residual)."""
+    path = kick_ref(profile.init)
+    if profile.residual or path.suffix != ".kick":
+        return profile
+    _, meta = read_kick_file(path)
+    return profile.with_overrides(residual=True) if "base" in meta else profile
+
+
 def zero_action_layer(model) -> None:
     """Zero the policy's last layer, so its mean action is 0 for every observation."""
     with torch.no_grad():
@@ -351,23 +370,23 @@ def check_init(profile: Profile, trust: bool = False,
 
     A keyframe or reach kick (TOML) has no tensors: it is checked by loading it for the robot.
     """
-    if path is None and profile.residual and kick_ref(profile.init).suffix != ".toml":
-        raise KicklabError(f"--init {profile.init}: a residual run starts from a keyframe or "
-                           "reach kick (.toml), not a trained kick")
     path = path or kick_ref(profile.init)
     if path.suffix == ".toml":
         from kicklab.kicks import load_kick
+        from kicklab.kicks.residual import ResidualKick
 
         try:
-            load_kick(str(path), profile.robot, trust=trust)
+            kick = load_kick(str(path), profile.robot, trust=trust)
         except KicklabError as e:
             raise KicklabError(f"--init {profile.init}: {e}") from None
+        if isinstance(getattr(kick, "base", None), ResidualKick):
+            raise KicklabError(f"--init {profile.init}: a reach kick on a residual kick cannot "
+                               "start a run yet; --init the residual kick itself")
         return {}, {"robot": profile.robot}
     tensors, meta = read_kick_file(path, trust=trust)
-    if "base" in meta:
-        raise KicklabError(f"--init {profile.init}: a residual kick (a policy on top of a base "
-                           "kick) cannot start a run yet; start from its base kick with "
-                           "--set residual=true")
+    if profile.residual and "base" not in meta and path == kick_ref(profile.init):
+        raise KicklabError(f"--init {profile.init}: a residual run starts from a keyframe or "
+                           "reach kick (.toml) or a residual kick, not a plain trained kick")
     if meta.get("robot") != profile.robot:
         raise KicklabError(f"--init {profile.init}: a kick for robot {meta.get('robot')!r}, "
                            f"this run trains {profile.robot!r}")

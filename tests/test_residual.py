@@ -128,14 +128,26 @@ def test_a_damaged_base_is_a_one_line_error(ppo_file, tmp_path):
         load_kick(str(path))
 
 
-def test_a_residual_base_cannot_be_residual(ppo_file, tmp_path):
-    """pack_base refuses a residual kick file as a base."""
+def test_a_residual_kick_packs_to_the_base_it_carries(ppo_file, tmp_path):
+    """pack_base of a residual kick file gives back the base stored in it, tensors and spec."""
     tensors, meta = ppo_file
     own = {k: v for k, v in tensors.items() if not k.startswith("obs_rms")}
+    extra, spec = pack_base(_reach(tmp_path))
     path = tmp_path / "r.kick"
-    save_kick_file(path, own, {**meta, "base": {"kind": "keyframe", "toml": ""}})
-    with pytest.raises(KicklabError, match="residual kick"):
-        pack_base(path)
+    save_kick_file(path, own, {**meta, "base": spec}, None, extra)
+    again, spec2 = pack_base(path)
+    assert spec2 == spec and set(again) == set(extra)
+    assert all(torch.equal(again[k], extra[k]) for k in extra)
+
+
+def _reach(folder) -> object:
+    from kicklab.kicks import bundled_kicks
+
+    shutil.copy(bundled_kicks()["ppo"], folder / "base.kick")
+    path = folder / "reach.toml"
+    path.write_text('name = "r"\nbase = "base.kick"\nreach_ref = 0.2\nreach_span = 0.05\n'
+                    '[gain]\nrle4 = 0.1\n')
+    return path
 
 
 def test_a_residual_profile_needs_an_init_kick():

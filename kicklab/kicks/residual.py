@@ -42,11 +42,12 @@ def combine(base_action: np.ndarray, residual: np.ndarray) -> np.ndarray:
 
 
 class ResidualEnv(gym.Wrapper):
-    """A kick env whose actions are added to ``base``'s (the training side of a residual run)."""
+    """A kick env whose actions are added to ``base``'s (the training side of a residual run;
+    given a ``ResidualKick``, its base: the run goes on adding to the same base)."""
 
     def __init__(self, env: gym.Env, base) -> None:
         super().__init__(env)
-        self.base = base
+        self.base = base.base if isinstance(base, ResidualKick) else base
         self._obs: np.ndarray | None = None
         self._cycle = 0
 
@@ -93,23 +94,27 @@ class ResidualKick:
 
 
 # --- the base inside a kick file ---------------------------------------------------------
-def pack_base(path: Path) -> tuple[dict[str, torch.Tensor], dict[str, Any]]:
+def pack_base(path: Path, nested: bool = False) -> tuple[dict[str, torch.Tensor], dict[str, Any]]:
     """(tensors, spec) that rebuild the kick file ``path`` without it: a keyframe or reach
-    kick's TOML text, a trained kick's metadata and (prefixed) tensors."""
+    kick's TOML text, a trained kick's metadata and (prefixed) tensors; for a residual kick
+    file, the base it carries."""
     from kicklab.kickfile import read_kick_file
     from kicklab.kicks.reach import base_file_of, is_reach_file
 
     path = Path(path)
     if path.suffix == ".kick":
         tensors, meta = read_kick_file(path)
-        if "base" in meta:
-            raise KicklabError(f"{path} is a residual kick; a residual run's base must be a "
-                               "keyframe or reach kick (or a reach kick on a trained kick)")
+        if "base" in meta and nested:
+            raise KicklabError(f"{path} is a residual kick: a reach kick on it cannot be a "
+                               "residual run's base yet")
+        if "base" in meta:  # a residual kick: a run from it goes on adding to the same base
+            return ({k: v for k, v in tensors.items() if k.startswith(BASE_PREFIX)},
+                    dict(meta["base"]))
         return {BASE_PREFIX + k: v for k, v in tensors.items()}, {"kind": "policy", "meta": meta}
     text = path.read_text()
     if not is_reach_file(path):
         return {}, {"kind": "keyframe", "name": path.name, "toml": text}
-    tensors, inner = pack_base(base_file_of(path, tomllib.loads(text)))
+    tensors, inner = pack_base(base_file_of(path, tomllib.loads(text)), nested=True)
     return tensors, {"kind": "reach", "name": path.name, "toml": text, "base": inner}
 
 

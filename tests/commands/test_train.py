@@ -37,6 +37,24 @@ def quick_run(tmp_path_factory) -> Path:
     return root / "runs" / "q"
 
 
+@pytest.fixture(scope="module")
+def ppo_residual(tmp_path_factory) -> Path:
+    """A residual kick file on a reach kick on the bundled ppo (its own policy: ppo's)."""
+    from kicklab.kickfile import read_kick_file, save_kick_file
+    from kicklab.kicks import bundled_kicks
+    from kicklab.kicks.residual import pack_base
+
+    folder = tmp_path_factory.mktemp("res")
+    reach = folder / "reach.toml"
+    reach.write_text('name = "r"\nbase = "ppo"\nreach_ref = 0.2\nreach_span = 0.05\n'
+                     '[gain]\nrle4 = 0.1\n')
+    tensors, meta = read_kick_file(bundled_kicks()["ppo"])
+    own = {k: v for k, v in tensors.items() if not k.startswith("obs_rms")}
+    extra, spec = pack_base(reach)
+    save_kick_file(folder / "res.kick", own, {**meta, "base": spec}, None, extra)
+    return folder / "res.kick"
+
+
 def test_quick_run_writes_the_run_folder(quick_run):
     """A run folder holds profile, command, seed, metrics, curve, log, checkpoint and kick."""
     for name in ("profile.toml", "command.txt", "seed", "metrics.csv", "curve.png", "train.log",
@@ -153,23 +171,44 @@ def test_residual_run_adds_to_its_base_and_ships_it(quick_run, runner, tmp_path)
     assert isinstance(kick, ResidualKick) and kick.base.name == "r"
 
 
-def test_init_refuses_a_residual_kick(runner, tmp_path):
-    """--init with a residual kick file is a one-line error pointing at its base."""
-    from kicklab.kickfile import read_kick_file, save_kick_file
-    from kicklab.kicks import bundled_kicks
+def test_init_from_a_residual_kick_goes_on_as_a_residual_run(runner, tmp_path, quick_run):
+    """--init with a residual kick makes the new run residual over the same base (also a
+    multidir run from a straight residual kick), and its kick carries that base."""
+    from kicklab.kicks.residual import ResidualKick
+    from kicklab.profiles import load_profile
 
-    tensors, meta = read_kick_file(bundled_kicks()["ppo"])
-    own = {k: v for k, v in tensors.items() if not k.startswith("obs_rms")}
-    save_kick_file(tmp_path / "r.kick", own, {**meta, "base": {"kind": "keyframe", "toml": ""}})
-    result = runner.invoke(cli, [*QUICK, "--name", "ri", "--init", str(tmp_path / "r.kick")])
-    assert_one_line_error(result, "residual kick", "--set residual=true")
+    reach = tmp_path / "reach.toml"
+    reach.write_text(f'name = "r"\nbase = "{quick_run / "kick.kick"}"\nreach_ref = 0.2\n'
+                     'reach_span = 0.05\n[gain]\nrle1 = 0.1\n')
+    first = runner.invoke(cli, [*QUICK, "--name", "r1", "--steps", "128", "--init", str(reach),
+                                "--set", "residual=true", "--set", "clone_episodes=4",
+                                "--set", "clone_epochs=2"])
+    assert first.exit_code == 0, first.output
+    result = runner.invoke(cli, ["train", "--multi-dir", "--envs", "2", "--steps", "100",
+                                 "--name", "r2", "--init", "runs/r1/kick.kick"])
+    assert result.exit_code == 0, result.output
+    log = Path("runs/r2/train.log").read_text()
+    assert "initialised from residual kick" in log and "inputs opened" in log
+    assert load_profile("runs/r2/profile.toml").residual
+    kick = load_kick("runs/r2/kick.kick")
+    assert isinstance(kick, ResidualKick) and kick.base.name == "r"
+
+
+def test_init_refuses_a_reach_kick_on_a_residual_kick(runner, tmp_path, ppo_residual):
+    """A reach kick whose base is a residual kick cannot start a run: one line, no folder."""
+    reach = tmp_path / "on_res.toml"
+    reach.write_text(f'name = "x"\nbase = "{ppo_residual}"\n[aim_left]\nrle2 = 0.1\n')
+    result = runner.invoke(cli, [*QUICK, "--name", "rr", "--init", str(reach)])
+    assert_one_line_error(result, "reach kick on a residual kick")
+    assert not Path("runs/rr").exists()
 
 
 def test_residual_run_refuses_a_trained_init(quick_run, runner):
     """A residual run needs a keyframe or reach kick to add to: a .kick init is one line."""
     result = runner.invoke(cli, [*QUICK, "--name", "rb", "--steps", "128", "--init",
                                  str(quick_run / "kick.kick"), "--set", "residual=true"])
-    assert_one_line_error(result, "residual run starts from a keyframe or reach kick")
+    assert_one_line_error(result, "residual run starts from a keyframe or reach kick",
+                          "not a plain trained kick")
     assert not Path("runs/rb").exists()
 
 
