@@ -152,18 +152,25 @@ def test_multidir_init_from_an_aim_kick_opens_the_task_inputs(quick_run, runner,
     assert "inputs opened" in log and "by behaviour cloning" in log
 
 
+def _residual_run(runner, tmp_path: Path, quick_run: Path, name: str) -> Path:
+    """A quick residual run ``runs/<name>`` on a reach kick (named "r") on the quick run's
+    kick; the reach file's path."""
+    reach = tmp_path / "reach.toml"
+    reach.write_text(f'name = "r"\nbase = "{quick_run / "kick.kick"}"\nreach_ref = 0.2\n'
+                     'reach_span = 0.05\n[gain]\nrle1 = 0.1\n')
+    result = runner.invoke(cli, [*QUICK, "--name", name, "--steps", "128", "--init", str(reach),
+                                 "--set", "residual=true", "--set", "clone_episodes=4",
+                                 "--set", "clone_epochs=2"])
+    assert result.exit_code == 0, result.output
+    return reach
+
+
 def test_residual_run_adds_to_its_base_and_ships_it(quick_run, runner, tmp_path):
     """--set residual=true with a reach kick trains on top of the kick (no cloning) and the
     run's kick file carries the base: it loads after the reach file is gone."""
     from kicklab.kicks.residual import ResidualKick
 
-    reach = tmp_path / "reach.toml"
-    reach.write_text(f'name = "r"\nbase = "{quick_run / "kick.kick"}"\nreach_ref = 0.2\n'
-                     'reach_span = 0.05\n[gain]\nrle1 = 0.1\n')
-    result = runner.invoke(cli, [*QUICK, "--name", "res", "--steps", "128", "--init", str(reach),
-                                 "--set", "residual=true", "--set", "clone_episodes=8",
-                                 "--set", "clone_epochs=5"])
-    assert result.exit_code == 0, result.output
+    reach = _residual_run(runner, tmp_path, quick_run, "res")
     log = Path("runs/res/train.log").read_text()
     assert "residual policy" in log and "by behaviour cloning" not in log
     reach.unlink()
@@ -177,13 +184,7 @@ def test_init_from_a_residual_kick_goes_on_as_a_residual_run(runner, tmp_path, q
     from kicklab.kicks.residual import ResidualKick
     from kicklab.profiles import load_profile
 
-    reach = tmp_path / "reach.toml"
-    reach.write_text(f'name = "r"\nbase = "{quick_run / "kick.kick"}"\nreach_ref = 0.2\n'
-                     'reach_span = 0.05\n[gain]\nrle1 = 0.1\n')
-    first = runner.invoke(cli, [*QUICK, "--name", "r1", "--steps", "128", "--init", str(reach),
-                                "--set", "residual=true", "--set", "clone_episodes=4",
-                                "--set", "clone_epochs=2"])
-    assert first.exit_code == 0, first.output
+    _residual_run(runner, tmp_path, quick_run, "r1")
     result = runner.invoke(cli, ["train", "--multi-dir", "--envs", "2", "--steps", "100",
                                  "--name", "r2", "--init", "runs/r1/kick.kick"])
     assert result.exit_code == 0, result.output
