@@ -14,18 +14,36 @@ from kicklab.errors import KicklabError
 from kicklab.kickfile import read_kick_file, save_kick_file
 from kicklab.kicks import load_kick
 from kicklab.kicks.policy import PolicyKick
-from kicklab.kicks.residual import ResidualKick, combine, pack_base
+from kicklab.kicks.residual import ResidualKick, combine, own_tensors, pack_base
 from kicklab.profiles import Profile
 
 SEEDS = (3, 4)
 
 
-@pytest.fixture(scope="module")
-def ppo_file():
-    """The bundled straight kick's file (tensors, metadata)."""
+def plain_kick_file(folder) -> tuple[dict, dict, object]:
+    """(tensors, metadata, path) of a plain trained kick: the bundled ``ppo``'s own network
+    (without the base it carries if it is a residual kick), written to ``folder``."""
     from kicklab.kicks import bundled_kicks
 
-    return read_kick_file(bundled_kicks()["ppo"])
+    tensors, meta = read_kick_file(bundled_kicks()["ppo"])
+    tensors, meta = own_tensors(tensors), {k: v for k, v in meta.items() if k != "base"}
+    stats = (tensors["obs_rms.mean"].numpy(), tensors["obs_rms.var"].numpy())
+    own = {k: v for k, v in tensors.items() if not k.startswith("obs_rms")}
+    path = folder / "plain.kick"
+    save_kick_file(path, own, meta, stats)
+    return tensors, meta, path
+
+
+@pytest.fixture(scope="module")
+def plain(tmp_path_factory):
+    """A plain trained kick file: (tensors, metadata, path)."""
+    return plain_kick_file(tmp_path_factory.mktemp("plain"))
+
+
+@pytest.fixture(scope="module")
+def ppo_file(plain):
+    """A plain trained kick's (tensors, metadata)."""
+    return plain[:2]
 
 
 def _zero_policy(tensors: dict, meta: dict) -> PolicyKick:
@@ -89,9 +107,7 @@ def test_kick_file_carries_its_base(ppo_file, tmp_path):
     tensors, meta = ppo_file
     folder = tmp_path / "src"
     folder.mkdir()
-    from kicklab.kicks import bundled_kicks
-
-    shutil.copy(bundled_kicks()["ppo"], folder / "base.kick")
+    shutil.copy(plain_kick_file(tmp_path)[2], folder / "base.kick")
     reach = folder / "reach.toml"
     reach.write_text('name = "r"\nbase = "base.kick"\nreach_ref = 0.2\nreach_span = 0.05\n'
                      '[gain]\nrle4 = 0.1\n')
@@ -141,9 +157,7 @@ def test_a_residual_kick_packs_to_the_base_it_carries(ppo_file, tmp_path):
 
 
 def _reach(folder) -> object:
-    from kicklab.kicks import bundled_kicks
-
-    shutil.copy(bundled_kicks()["ppo"], folder / "base.kick")
+    shutil.copy(plain_kick_file(folder)[2], folder / "base.kick")
     path = folder / "reach.toml"
     path.write_text('name = "r"\nbase = "base.kick"\nreach_ref = 0.2\nreach_span = 0.05\n'
                     '[gain]\nrle4 = 0.1\n')

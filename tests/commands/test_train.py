@@ -39,16 +39,16 @@ def quick_run(tmp_path_factory) -> Path:
 
 @pytest.fixture(scope="module")
 def ppo_residual(tmp_path_factory) -> Path:
-    """A residual kick file on a reach kick on the bundled ppo (its own policy: ppo's)."""
-    from kicklab.kickfile import read_kick_file, save_kick_file
-    from kicklab.kicks import bundled_kicks
+    """A residual kick file on a reach kick on a plain trained kick (its policy: that kick's)."""
+    from kicklab.kickfile import save_kick_file
     from kicklab.kicks.residual import pack_base
+    from tests.test_residual import plain_kick_file
 
     folder = tmp_path_factory.mktemp("res")
+    tensors, meta, plain = plain_kick_file(folder)
     reach = folder / "reach.toml"
-    reach.write_text('name = "r"\nbase = "ppo"\nreach_ref = 0.2\nreach_span = 0.05\n'
+    reach.write_text(f'name = "r"\nbase = "{plain.name}"\nreach_ref = 0.2\nreach_span = 0.05\n'
                      '[gain]\nrle4 = 0.1\n')
-    tensors, meta = read_kick_file(bundled_kicks()["ppo"])
     own = {k: v for k, v in tensors.items() if not k.startswith("obs_rms")}
     extra, spec = pack_base(reach)
     save_kick_file(folder / "res.kick", own, {**meta, "base": spec}, None, extra)
