@@ -184,7 +184,7 @@ class RunFolder:
                 self._open_weights(profile, model, norm, base, log)
                 log.info("started from the weights of %s, the base of %s", base, profile.init)
             if profile.residual:
-                zero_action_layer(model)
+                zero_action_layer(model, profile.init_std)
             env_kwargs = {**profile.env_kwargs(), "base_kick": None}
             report = clone_into(model, norm, kick, env_kwargs, episodes=profile.clone_episodes,
                                 epochs=profile.clone_epochs, fit_actions=not profile.residual)
@@ -356,11 +356,14 @@ def residual_if_needed(profile: Profile) -> Profile:
     return profile.with_overrides(residual=True) if "base" in meta else profile
 
 
-def zero_action_layer(model) -> None:
-    """Zero the policy's last layer, so its mean action is 0 for every observation."""
+def zero_action_layer(model, std: float) -> None:
+    """Zero the policy's last layer, so its mean action is 0 for every observation, and set
+    its exploration std (a residual policy starts fresh: the base kick's weights bring their
+    own std, which would otherwise override the profile's ``init_std``)."""
     with torch.no_grad():
         model.policy.action_net.weight.zero_()
         model.policy.action_net.bias.zero_()
+        model.policy.log_std.fill_(math.log(std))
 
 
 def check_init(profile: Profile, trust: bool = False,

@@ -118,7 +118,8 @@ class Profile:
     """Train PPO on an action added to the ``init`` kick's (a keyframe or reach kick) instead
     of cloning that kick: the policy's action layer starts at zero, so PPO starts from the
     kick itself (``kicklab.kicks.residual``).  ``clone_episodes`` of the kick then fit only
-    the value net.  The run's kick files carry the base kick."""
+    the value net, and the policy's std is reset to ``init_std`` (the base's weights carry
+    their own).  The run's kick files carry the base kick."""
     action_map: str = "centered"
     """How an action's angle maps onto the joint range (``kicklab.layout``): ``centered``
     (0 = start pose) makes a zero-mean initial policy stand still; ``linear`` is the paper's."""

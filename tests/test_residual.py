@@ -172,7 +172,8 @@ def test_a_residual_profile_needs_an_init_kick():
 
 
 def test_zero_action_layer_makes_the_mean_action_zero():
-    """After zero_action_layer, the policy's deterministic action is 0 for any observation."""
+    """After zero_action_layer, the policy's deterministic action is 0 for any observation
+    and its std is the one given."""
     from kicklab.runs import zero_action_layer
     from kicklab.training import build_model
 
@@ -180,10 +181,11 @@ def test_zero_action_layer_makes_the_mean_action_zero():
     try:
         model = build_model(Profile(envs=2, n_steps=8, nminibatches=1), env.observation_space,
                             env.action_space, 0)
-        zero_action_layer(model)
+        zero_action_layer(model, 0.005)
         obs = torch.randn(5, env.observation_space.shape[0])
         with torch.no_grad():
-            mean = model.policy.get_distribution(obs).distribution.mean
-        assert torch.count_nonzero(mean) == 0
+            dist = model.policy.get_distribution(obs).distribution
+        assert torch.count_nonzero(dist.mean) == 0
+        assert torch.allclose(dist.stddev, torch.full_like(dist.stddev, 0.005))
     finally:
         env.close()
