@@ -88,13 +88,12 @@ def clone_into(model, norm, kick: Kick, env_kwargs: dict, episodes: int = 200, e
         params = [*policy.mlp_extractor.value_net.parameters(), *policy.value_net.parameters()]
     opt = torch.optim.Adam(params, lr=1e-3)
     y, r = torch.as_tensor(kick_actions), torch.as_tensor(returns)
-    a_weight = 1.0 if fit_actions else 0.0
     gen = torch.Generator().manual_seed(seed)
     for _ in range(epochs):
         for idx in torch.randperm(len(x), generator=gen).split(256):
             a_loss, v_loss = _losses(policy, x[idx], y[idx], r[idx])
             opt.zero_grad()
-            (a_weight * a_loss + 0.1 * v_loss).backward()
+            (a_loss + 0.1 * v_loss if fit_actions else 0.1 * v_loss).backward()
             opt.step()
     with torch.no_grad():
         a_loss, v_loss = _losses(policy, x, y, r)

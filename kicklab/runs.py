@@ -75,8 +75,9 @@ class RunFolder:
         run = cls(Path(root) / name)
         run.trust = trust
         if profile.init:
-            check_init(profile, trust)
-            profile = residual_if_needed(profile)
+            _, meta = check_init(profile, trust)
+            if "base" in meta and not profile.residual:  # a residual kick goes on as one
+                profile = profile.with_overrides(residual=True)
         if (run.path / "profile.toml").exists():
             raise KicklabError(f"run {run.path} exists; resume it with --resume {run.path} "
                                "or pick another --name")
@@ -344,16 +345,6 @@ def open_task_inputs(model, norm, profile: Profile) -> None:
         dlo, dhi = (d * DISTANCE_SCALE for d in profile.distances)
         norm.rms.mean[cols] = ((lo + hi) / 2, (dlo + dhi) / 2)
         norm.rms.var[cols] = ((hi - lo) ** 2 / 12, (dhi - dlo) ** 2 / 12)
-
-
-def residual_if_needed(profile: Profile) -> Profile:
-    """The profile, made residual when its init kick is a residual kick file: a run from one
-    goes on adding to that kick's base (a plain policy cannot hold base + residual)."""
-    path = kick_ref(profile.init)
-    if profile.residual or path.suffix != ".kick":
-        return profile
-    _, meta = read_kick_file(path)
-    return profile.with_overrides(residual=True) if "base" in meta else profile
 
 
 def zero_action_layer(model, std: float) -> None:
