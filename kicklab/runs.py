@@ -172,6 +172,7 @@ class RunFolder:
         path = kick_ref(profile.init)
         if path.suffix == ".kick" and profile.residual:  # a residual kick goes on as one
             meta = self._open_weights(profile, model, norm, path, log)
+            _set_std_unless_kept(model, profile, log)
             log.info("initialised from residual kick %s (%s): PPO goes on adding to its base",
                      profile.init, meta.get("name"))
             return
@@ -194,6 +195,7 @@ class RunFolder:
             log.info("initialised from kick %s %s: %s", profile.init, how, report)
             return
         meta = self._open_weights(profile, model, norm, path, log)
+        _set_std_unless_kept(model, profile, log)
         log.info("initialised from kick %s (%s)", profile.init, meta.get("name"))
 
     def _open_weights(self, profile: Profile, model, norm, path: Path,
@@ -345,6 +347,16 @@ def open_task_inputs(model, norm, profile: Profile) -> None:
         dlo, dhi = (d * DISTANCE_SCALE for d in profile.distances)
         norm.rms.mean[cols] = ((lo + hi) / 2, (dlo + dhi) / 2)
         norm.rms.var[cols] = ((hi - lo) ** 2 / 12, (dhi - dlo) ** 2 / 12)
+
+
+def _set_std_unless_kept(model, profile: Profile, log: logging.Logger) -> None:
+    """Reset the std a trained init kick brought to the profile's ``init_std``, unless the
+    profile keeps the kick's (``keep_kick_std``)."""
+    if profile.keep_kick_std:
+        return
+    with torch.no_grad():
+        model.policy.log_std.fill_(math.log(profile.init_std))
+    log.info("policy std reset to init_std %g", profile.init_std)
 
 
 def zero_action_layer(model, std: float) -> None:

@@ -120,12 +120,29 @@ def test_resume_continues_the_step_count(quick_run, tmp_path, runner):
     assert len(history) == 2 and "--resume" in history[1] and "--resume" not in history[0]
 
 
+def _first_std(run: str) -> float:
+    """The policy std the run's first update ended with (metrics.csv)."""
+    return float(RunFolder(Path(run)).metrics()[0]["std"])
+
+
 def test_init_from_a_kick_file(quick_run, runner):
-    """--init takes a kick file: the new run starts from its weights."""
+    """--init takes a kick file: the new run starts from its weights, and its std."""
     result = runner.invoke(cli, [*QUICK, "--name", "i", "--steps", "128", "--init",
                                  str(quick_run / "kick.kick")])
     assert result.exit_code == 0, result.output
     assert "initialised from kick" in Path("runs/i/train.log").read_text()
+    kick_std = float(RunFolder(quick_run).metrics()[-1]["std"])
+    assert _first_std("runs/i") == pytest.approx(kick_std, rel=0.05)
+
+
+def test_init_from_a_kick_file_may_reset_its_std(quick_run, runner):
+    """keep_kick_std=false starts a run from a kick file at the profile's init_std."""
+    result = runner.invoke(cli, [*QUICK, "--name", "s", "--steps", "128", "--init",
+                                 str(quick_run / "kick.kick"), "--set", "keep_kick_std=false",
+                                 "--set", "init_std=0.007"])
+    assert result.exit_code == 0, result.output
+    assert "std reset to init_std 0.007" in Path("runs/s/train.log").read_text()
+    assert _first_std("runs/s") == pytest.approx(0.007, rel=0.05)
 
 
 def test_init_from_a_reach_kick_starts_from_its_base_weights(quick_run, runner, tmp_path):
