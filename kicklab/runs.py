@@ -379,15 +379,11 @@ def check_init(profile: Profile, trust: bool = False,
     path = path or kick_ref(profile.init)
     if path.suffix == ".toml":
         from kicklab.kicks import load_kick
-        from kicklab.kicks.residual import ResidualKick
 
         try:
-            kick = load_kick(str(path), profile.robot, trust=trust)
+            load_kick(str(path), profile.robot, trust=trust)
         except KicklabError as e:
             raise KicklabError(f"--init {profile.init}: {e}") from None
-        if isinstance(getattr(kick, "base", None), ResidualKick):
-            raise KicklabError(f"--init {profile.init}: a reach kick on a residual kick cannot "
-                               "start a run yet; --init the residual kick itself")
         return {}, {"robot": profile.robot}
     tensors, meta = read_kick_file(path, trust=trust)
     if profile.residual and "base" not in meta and path == kick_ref(profile.init):

@@ -134,6 +134,44 @@ def test_kick_file_carries_its_base(ppo_file, tmp_path):
         env.close()
 
 
+def _residual_file(path, tensors: dict, meta: dict, base) -> None:
+    """Write a residual kick file on the kick file ``base`` (its action layer halved)."""
+    extra, spec = pack_base(base)
+    own = {k: v for k, v in tensors.items() if not k.startswith("obs_rms")}
+    own = {k: v * 0.5 if k.startswith("action_net") else v for k, v in own.items()}
+    stats = (tensors["obs_rms.mean"].numpy(), tensors["obs_rms.var"].numpy())
+    save_kick_file(path, own, {**meta, "name": path.stem, "base": spec}, stats, extra)
+
+
+def test_nested_bases_play_without_their_files(ppo_file, tmp_path):
+    """A residual kick on a reach kick on a residual kick (on a reach kick on a trained kick)
+    acts the same after every file it was built from is gone."""
+    tensors, meta = ppo_file
+    folder = tmp_path / "src"
+    folder.mkdir()
+    _residual_file(folder / "inner.kick", tensors, meta, _reach(folder))
+    outer_reach = folder / "outer.toml"
+    outer_reach.write_text('name = "o"\nbase = "inner.kick"\nreach_ref = 0.2\n'
+                           'reach_span = 0.05\n[gain]\nrle3 = 0.05\n')
+    path = tmp_path / "outer.kick"
+    _residual_file(path, tensors, meta, outer_reach)
+    env = make_env("naotoe", "straight")
+    try:
+        obs, _ = env.reset(seed=SEEDS[0])
+        before = load_kick(str(path))
+        before.reset(env.actions)
+        expected = [before.act(obs, c) for c in range(3)]
+        shutil.rmtree(folder)
+        after = load_kick(str(path))
+        assert after.base.name == "o" and isinstance(after.base.base, ResidualKick)
+        assert after.base.base.base.name == "r"
+        after.reset(env.actions)
+        for c in range(3):
+            assert np.array_equal(after.act(obs, c), expected[c])
+    finally:
+        env.close()
+
+
 def test_a_damaged_base_is_a_one_line_error(ppo_file, tmp_path):
     """A kick file whose base entry is unreadable is refused with a KicklabError naming it."""
     tensors, meta = ppo_file

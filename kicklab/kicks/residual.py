@@ -13,7 +13,8 @@ policy's deterministic mean.
 The kick file of a residual run carries its base, so it plays without the files it was
 trained from: the metadata's ``base`` entry holds the base's TOML text (and, for a reach
 kick on a trained kick, that kick's metadata), and that kick's tensors are stored with the
-prefix ``base/``.
+prefix ``base/``.  A reach kick's trained kick may itself be a residual kick: its own base
+then nests one level deeper (its spec inside, its tensors under ``base/base/``).
 """
 
 from __future__ import annotations
@@ -31,7 +32,7 @@ from kicklab.errors import KicklabError
 from kicklab.layout import ActionMap
 
 BASE_PREFIX = "base/"  #: tensor-name prefix of the base kick's tensors in a kick file
-BASE_KINDS = ("keyframe", "reach", "policy")
+BASE_KINDS = ("keyframe", "reach", "policy", "residual")
 
 
 def combine(base_action: np.ndarray, residual: np.ndarray) -> np.ndarray:
@@ -94,32 +95,38 @@ class ResidualKick:
 
 
 # --- the base inside a kick file ---------------------------------------------------------
-def pack_base(path: Path, nested: bool = False) -> tuple[dict[str, torch.Tensor], dict[str, Any]]:
+def pack_base(path: Path, prefix: str = BASE_PREFIX,
+              nested: bool = False) -> tuple[dict[str, torch.Tensor], dict[str, Any]]:
     """(tensors, spec) that rebuild the kick file ``path`` without it: a keyframe or reach
-    kick's TOML text, a trained kick's metadata and (prefixed) tensors; for a residual kick
-    file, the base it carries."""
+    kick's TOML text, a trained kick's metadata and tensors (names prefixed ``prefix``).
+
+    Given a residual kick file itself (a run from it goes on adding to the same base), the
+    base it carries.  As the base of a reach kick (``nested``), a residual kick file is kept
+    whole: its own tensors under ``prefix``, those of its base one ``base/`` deeper."""
     from kicklab.kickfile import read_kick_file
     from kicklab.kicks.reach import base_file_of, is_reach_file
 
     path = Path(path)
     if path.suffix == ".kick":
         tensors, meta = read_kick_file(path)
-        if "base" in meta and nested:
-            raise KicklabError(f"{path} is a residual kick: a reach kick on it cannot be a "
-                               "residual run's base yet")
-        if "base" in meta:  # a residual kick: a run from it goes on adding to the same base
+        if "base" in meta and not nested:
             return ({k: v for k, v in tensors.items() if k.startswith(BASE_PREFIX)},
                     dict(meta["base"]))
-        return {BASE_PREFIX + k: v for k, v in tensors.items()}, {"kind": "policy", "meta": meta}
+        stored = {prefix + k: v for k, v in tensors.items()}
+        if "base" in meta:
+            own_meta = {k: v for k, v in meta.items() if k != "base"}
+            return stored, {"kind": "residual", "meta": own_meta, "base": dict(meta["base"])}
+        return stored, {"kind": "policy", "meta": meta}
     text = path.read_text()
     if not is_reach_file(path):
         return {}, {"kind": "keyframe", "name": path.name, "toml": text}
-    tensors, inner = pack_base(base_file_of(path, tomllib.loads(text)), nested=True)
+    tensors, inner = pack_base(base_file_of(path, tomllib.loads(text)), prefix, nested=True)
     return tensors, {"kind": "reach", "name": path.name, "toml": text, "base": inner}
 
 
-def unpack_base(tensors: Mapping[str, torch.Tensor], spec: Mapping[str, Any]):
-    """The base kick that ``pack_base`` stored."""
+def unpack_base(tensors: Mapping[str, torch.Tensor], spec: Mapping[str, Any],
+                prefix: str = BASE_PREFIX):
+    """The base kick that ``pack_base`` stored (its tensors named under ``prefix``)."""
     from kicklab.kicks import keyframe_from_raw
     from kicklab.kicks.policy import PolicyKick
     from kicklab.kicks.reach import reach_from_raw
@@ -128,14 +135,19 @@ def unpack_base(tensors: Mapping[str, torch.Tensor], spec: Mapping[str, Any]):
     if kind not in BASE_KINDS:
         raise KicklabError(f"residual kick: unknown base kind {kind!r} (known: "
                            f"{', '.join(BASE_KINDS)})")
-    if kind == "policy":
-        own = {k[len(BASE_PREFIX):]: v for k, v in tensors.items() if k.startswith(BASE_PREFIX)}
-        return PolicyKick(own, spec["meta"])
+    if kind in ("policy", "residual"):
+        deeper = prefix + BASE_PREFIX
+        own = {k[len(prefix):]: v for k, v in tensors.items()
+               if k.startswith(prefix) and not k.startswith(deeper)}
+        policy = PolicyKick(own, spec["meta"])
+        if kind == "policy":
+            return policy
+        return ResidualKick(unpack_base(tensors, spec["base"], deeper), policy)
     where = Path(f"{spec.get('name', 'base')} (inside the kick file)")
     raw = tomllib.loads(str(spec["toml"]))
     if kind == "keyframe":
         return keyframe_from_raw(where, raw)
-    return reach_from_raw(where, raw, unpack_base(tensors, spec["base"]))
+    return reach_from_raw(where, raw, unpack_base(tensors, spec["base"], prefix))
 
 
 def own_tensors(tensors: Mapping[str, torch.Tensor]) -> dict[str, torch.Tensor]:

@@ -212,13 +212,40 @@ def test_init_from_a_residual_kick_goes_on_as_a_residual_run(runner, tmp_path, q
     assert isinstance(kick, ResidualKick) and kick.base.name == "r"
 
 
-def test_init_refuses_a_reach_kick_on_a_residual_kick(runner, tmp_path, ppo_residual):
-    """A reach kick whose base is a residual kick cannot start a run: one line, no folder."""
-    reach = tmp_path / "on_res.toml"
-    reach.write_text(f'name = "x"\nbase = "{ppo_residual}"\n[aim_left]\nrle2 = 0.1\n')
-    result = runner.invoke(cli, [*QUICK, "--name", "rr", "--init", str(reach)])
-    assert_one_line_error(result, "reach kick on a residual kick")
-    assert not Path("runs/rr").exists()
+def test_a_reach_kick_on_a_residual_kick_starts_a_residual_run(runner, tmp_path, ppo_residual):
+    """A reach kick whose base is a residual kick starts a residual run; its kick file nests
+    both bases and plays after the files it came from are gone."""
+    import shutil
+
+    from kicklab.env import make_env
+    from kicklab.kicks.reach import ReachKick
+    from kicklab.kicks.residual import ResidualKick
+
+    src = tmp_path / "src"
+    src.mkdir()
+    shutil.copy(ppo_residual, src / "res.kick")
+    reach = src / "on_res.toml"
+    reach.write_text('name = "x"\nbase = "res.kick"\n[aim_left]\nrle2 = 0.1\n')
+    result = runner.invoke(cli, [*QUICK, "--name", "rr", "--steps", "128", "--init", str(reach),
+                                 "--set", "residual=true", "--set", "clone_episodes=4",
+                                 "--set", "clone_epochs=2"])
+    assert result.exit_code == 0, result.output
+    shutil.rmtree(src)
+    kick = load_kick("runs/rr/kick.kick")
+    assert isinstance(kick, ResidualKick) and isinstance(kick.base, ReachKick)
+    inner = kick.base.base
+    assert isinstance(inner, ResidualKick) and inner.base.name == "r"
+    env = make_env("naotoe", "straight")
+    try:
+        obs, _ = env.reset(seed=5)
+        kick.reset(env.actions)
+        done, cycle = False, 0
+        while not done:
+            obs, _, done, _, info = env.step(kick.act(obs, cycle))
+            cycle += 1
+        assert info["distance"] >= 0
+    finally:
+        env.close()
 
 
 def test_residual_run_refuses_a_trained_init(quick_run, runner):
