@@ -101,39 +101,6 @@ def test_zero_policy_residual_kick_acts_as_its_base(ppo_file):
         env.close()
 
 
-def test_kick_file_carries_its_base(ppo_file, tmp_path):
-    """A residual kick file on a reach kick plays the same without the reach file or its
-    trained base kick on disk."""
-    tensors, meta = ppo_file
-    folder = tmp_path / "src"
-    folder.mkdir()
-    shutil.copy(plain_kick_file(tmp_path)[2], folder / "base.kick")
-    reach = folder / "reach.toml"
-    reach.write_text('name = "r"\nbase = "base.kick"\nreach_ref = 0.2\nreach_span = 0.05\n'
-                     '[gain]\nrle4 = 0.1\n')
-    extra, spec = pack_base(reach)
-    own = {k: v for k, v in tensors.items() if not k.startswith("obs_rms")}
-    own = {k: v * 0.5 if k.startswith("action_net") else v for k, v in own.items()}
-    stats = (tensors["obs_rms.mean"].numpy(), tensors["obs_rms.var"].numpy())
-    path = tmp_path / "res.kick"
-    save_kick_file(path, own, {**meta, "name": "res", "base": spec}, stats, extra)
-    env = make_env("naotoe", "straight")
-    try:
-        obs, _ = env.reset(seed=SEEDS[1])
-        before = load_kick(str(path))
-        before.reset(env.actions)
-        expected = [before.act(obs, c) for c in range(3)]
-        shutil.rmtree(folder)
-        after = load_kick(str(path))
-        assert isinstance(after, ResidualKick)
-        after.reset(env.actions)
-        for c in range(3):
-            assert np.array_equal(after.act(obs, c), expected[c])
-        assert not np.array_equal(expected[0], after.base.act(obs, 0))  # the policy adds
-    finally:
-        env.close()
-
-
 def _residual_file(path, tensors: dict, meta: dict, base) -> None:
     """Write a residual kick file on the kick file ``base`` (its action layer halved)."""
     extra, spec = pack_base(base)
@@ -143,33 +110,55 @@ def _residual_file(path, tensors: dict, meta: dict, base) -> None:
     save_kick_file(path, own, {**meta, "name": path.stem, "base": spec}, stats, extra)
 
 
-def test_nested_bases_play_without_their_files(ppo_file, tmp_path):
-    """A residual kick on a reach kick on a residual kick (on a reach kick on a trained kick)
-    acts the same after every file it was built from is gone."""
-    tensors, meta = ppo_file
-    folder = tmp_path / "src"
-    folder.mkdir()
-    _residual_file(folder / "inner.kick", tensors, meta, _reach(folder))
-    outer_reach = folder / "outer.toml"
-    outer_reach.write_text('name = "o"\nbase = "inner.kick"\nreach_ref = 0.2\n'
-                           'reach_span = 0.05\n[gain]\nrle3 = 0.05\n')
-    path = tmp_path / "outer.kick"
-    _residual_file(path, tensors, meta, outer_reach)
+def _played_without(path, folder, seed: int):
+    """Load the kick file ``path``, note its first 3 actions, delete ``folder``, and load it
+    again: (the kick loaded again, an observation, the actions it gave before)."""
     env = make_env("naotoe", "straight")
     try:
-        obs, _ = env.reset(seed=SEEDS[0])
+        obs, _ = env.reset(seed=seed)
         before = load_kick(str(path))
         before.reset(env.actions)
         expected = [before.act(obs, c) for c in range(3)]
         shutil.rmtree(folder)
         after = load_kick(str(path))
-        assert after.base.name == "o" and isinstance(after.base.base, ResidualKick)
-        assert after.base.base.base.name == "r"
         after.reset(env.actions)
-        for c in range(3):
-            assert np.array_equal(after.act(obs, c), expected[c])
+        return after, obs, expected
     finally:
         env.close()
+
+
+def _same_actions(kick, obs, expected) -> bool:
+    """Whether ``kick`` gives the ``expected`` actions for ``obs`` on cycles 0, 1, 2."""
+    return all(np.array_equal(kick.act(obs, c), expected[c]) for c in range(3))
+
+
+def test_kick_file_carries_its_base(ppo_file, tmp_path):
+    """A residual kick file on a reach kick plays the same without the reach file or its
+    trained base kick on disk."""
+    folder = tmp_path / "src"
+    folder.mkdir()
+    path = tmp_path / "res.kick"
+    _residual_file(path, *ppo_file, _reach(folder))
+    after, obs, expected = _played_without(path, folder, SEEDS[1])
+    assert isinstance(after, ResidualKick) and _same_actions(after, obs, expected)
+    assert not np.array_equal(expected[0], after.base.act(obs, 0))  # the policy adds
+
+
+def test_nested_bases_play_without_their_files(ppo_file, tmp_path):
+    """A residual kick on a reach kick on a residual kick (on a reach kick on a trained kick)
+    acts the same after every file it was built from is gone."""
+    folder = tmp_path / "src"
+    folder.mkdir()
+    _residual_file(folder / "inner.kick", *ppo_file, _reach(folder))
+    outer_reach = folder / "outer.toml"
+    outer_reach.write_text('name = "o"\nbase = "inner.kick"\nreach_ref = 0.2\n'
+                           'reach_span = 0.05\n[gain]\nrle3 = 0.05\n')
+    path = tmp_path / "outer.kick"
+    _residual_file(path, *ppo_file, outer_reach)
+    after, obs, expected = _played_without(path, folder, SEEDS[0])
+    assert after.base.name == "o" and isinstance(after.base.base, ResidualKick)
+    assert after.base.base.base.name == "r"
+    assert _same_actions(after, obs, expected)
 
 
 def test_a_damaged_base_is_a_one_line_error(ppo_file, tmp_path):
