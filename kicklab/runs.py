@@ -170,12 +170,6 @@ class RunFolder:
     def _init_from(self, profile: Profile, model, norm, log: logging.Logger) -> None:
         """Start from a trained kick's weights, or clone a keyframe kick into the policy."""
         path = kick_ref(profile.init)
-        if path.suffix == ".kick" and profile.residual:  # a residual kick goes on as one
-            meta = self._open_weights(profile, model, norm, path, log)
-            _set_std_unless_kept(model, profile, log)
-            log.info("initialised from residual kick %s (%s): PPO goes on adding to its base",
-                     profile.init, meta.get("name"))
-            return
         if path.suffix == ".toml":
             from kicklab.imitation import clone_into
             from kicklab.kicks import load_kick
@@ -195,14 +189,21 @@ class RunFolder:
             log.info("initialised from kick %s %s: %s", profile.init, how, report)
             return
         meta = self._open_weights(profile, model, norm, path, log)
-        _set_std_unless_kept(model, profile, log)
-        log.info("initialised from kick %s (%s)", profile.init, meta.get("name"))
+        if profile.residual:  # a residual kick goes on as one
+            log.info("initialised from residual kick %s (%s): PPO goes on adding to its base",
+                     profile.init, meta.get("name"))
+        else:
+            log.info("initialised from kick %s (%s)", profile.init, meta.get("name"))
 
     def _open_weights(self, profile: Profile, model, norm, path: Path,
                       log: logging.Logger) -> dict:
-        """Load a kick file's weights; a straight kick starting a multidir run gets its
-        direction and distance inputs opened.  Its metadata."""
+        """Load a kick file's weights (its learned std too, unless the profile resets it); a
+        straight kick starting a multidir run gets its direction and distance inputs opened.
+        Its metadata."""
         meta = self._load_weights(profile, model, norm, path)
+        if not profile.keep_kick_std:
+            set_policy_std(model, profile.init_std)
+            log.info("policy std reset to init_std %g", profile.init_std)
         if meta.get("task") == "straight" and profile.task == "multidir":
             open_task_inputs(model, norm, profile)
             log.info("straight kick -> multidir: direction and distance inputs opened")
@@ -349,14 +350,10 @@ def open_task_inputs(model, norm, profile: Profile) -> None:
         norm.rms.var[cols] = ((hi - lo) ** 2 / 12, (dhi - dlo) ** 2 / 12)
 
 
-def _set_std_unless_kept(model, profile: Profile, log: logging.Logger) -> None:
-    """Reset the std a trained init kick brought to the profile's ``init_std``, unless the
-    profile keeps the kick's (``keep_kick_std``)."""
-    if profile.keep_kick_std:
-        return
+def set_policy_std(model, std: float) -> None:
+    """Set the policy's exploration std (every action) to ``std``."""
     with torch.no_grad():
-        model.policy.log_std.fill_(math.log(profile.init_std))
-    log.info("policy std reset to init_std %g", profile.init_std)
+        model.policy.log_std.fill_(math.log(std))
 
 
 def zero_action_layer(model, std: float) -> None:
@@ -366,7 +363,7 @@ def zero_action_layer(model, std: float) -> None:
     with torch.no_grad():
         model.policy.action_net.weight.zero_()
         model.policy.action_net.bias.zero_()
-        model.policy.log_std.fill_(math.log(std))
+    set_policy_std(model, std)
 
 
 def check_init(profile: Profile, trust: bool = False,

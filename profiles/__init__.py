@@ -121,9 +121,11 @@ class Profile:
     the value net, and the policy's std is reset to ``init_std`` (the base's weights carry
     their own).  The run's kick files carry the base kick."""
     keep_kick_std: bool = True
-    """A run from a trained ``.kick`` (plain or residual) keeps the std that kick's PPO run
+    """A run that starts from a trained kick's weights (a ``.kick`` init, plain or residual,
+    or the trained base of a reach kick that is cloned) keeps the std that kick's PPO run
     learned; false resets it to ``init_std``, e.g. to go on fine-tuning a kick with less
-    exploration noise.  (Runs from a keyframe or reach kick always start at ``init_std``.)"""
+    exploration noise.  (A residual run from a keyframe or reach kick always starts at
+    ``init_std``; so does a fresh network.)"""
     action_map: str = "centered"
     """How an action's angle maps onto the joint range (``kicklab.layout``): ``centered``
     (0 = start pose) makes a zero-mean initial policy stand still; ``linear`` is the paper's."""

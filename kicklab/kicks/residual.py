@@ -95,14 +95,14 @@ class ResidualKick:
 
 
 # --- the base inside a kick file ---------------------------------------------------------
-def pack_base(path: Path, prefix: str = BASE_PREFIX,
-              nested: bool = False) -> tuple[dict[str, torch.Tensor], dict[str, Any]]:
+def pack_base(path: Path, nested: bool = False) -> tuple[dict[str, torch.Tensor], dict[str, Any]]:
     """(tensors, spec) that rebuild the kick file ``path`` without it: a keyframe or reach
-    kick's TOML text, a trained kick's metadata and tensors (names prefixed ``prefix``).
+    kick's TOML text, a trained kick's metadata and tensors (names prefixed ``base/``).
 
     Given a residual kick file itself (a run from it goes on adding to the same base), the
     base it carries.  As the base of a reach kick (``nested``), a residual kick file is kept
-    whole: its own tensors under ``prefix``, those of its base one ``base/`` deeper."""
+    whole: its own tensors under ``base/``, those of its base (already ``base/`` in the file)
+    one level deeper."""
     from kicklab.kickfile import read_kick_file
     from kicklab.kicks.reach import base_file_of, is_reach_file
 
@@ -112,7 +112,7 @@ def pack_base(path: Path, prefix: str = BASE_PREFIX,
         if "base" in meta and not nested:
             return ({k: v for k, v in tensors.items() if k.startswith(BASE_PREFIX)},
                     dict(meta["base"]))
-        stored = {prefix + k: v for k, v in tensors.items()}
+        stored = {BASE_PREFIX + k: v for k, v in tensors.items()}
         if "base" in meta:
             own_meta = {k: v for k, v in meta.items() if k != "base"}
             return stored, {"kind": "residual", "meta": own_meta, "base": dict(meta["base"])}
@@ -120,7 +120,7 @@ def pack_base(path: Path, prefix: str = BASE_PREFIX,
     text = path.read_text()
     if not is_reach_file(path):
         return {}, {"kind": "keyframe", "name": path.name, "toml": text}
-    tensors, inner = pack_base(base_file_of(path, tomllib.loads(text)), prefix, nested=True)
+    tensors, inner = pack_base(base_file_of(path, tomllib.loads(text)), nested=True)
     return tensors, {"kind": "reach", "name": path.name, "toml": text, "base": inner}
 
 

@@ -135,11 +135,18 @@ def test_init_from_a_kick_file(quick_run, runner):
     assert _first_std("runs/i") == pytest.approx(kick_std, rel=0.05)
 
 
-def test_init_from_a_kick_file_may_reset_its_std(quick_run, runner):
-    """keep_kick_std=false starts a run from a kick file at the profile's init_std."""
-    result = runner.invoke(cli, [*QUICK, "--name", "s", "--steps", "128", "--init",
-                                 str(quick_run / "kick.kick"), "--set", "keep_kick_std=false",
-                                 "--set", "init_std=0.007"])
+@pytest.mark.parametrize("init", ["kick", "reach"])
+def test_init_from_a_kick_file_may_reset_its_std(quick_run, runner, tmp_path, init):
+    """keep_kick_std=false starts a run from a kick file, or from a reach kick cloned on
+    one, at the profile's init_std."""
+    ref = quick_run / "kick.kick"
+    if init == "reach":
+        ref = tmp_path / "reach.toml"
+        ref.write_text(f'name = "r"\nbase = "{quick_run / "kick.kick"}"\nreach_ref = 0.2\n'
+                       'reach_span = 0.05\n[gain]\nrle1 = 0.1\n')
+    result = runner.invoke(cli, [*QUICK, "--name", "s", "--steps", "128", "--init", str(ref),
+                                 "--set", "keep_kick_std=false", "--set", "init_std=0.007",
+                                 "--set", "clone_episodes=4", "--set", "clone_epochs=2"])
     assert result.exit_code == 0, result.output
     assert "std reset to init_std 0.007" in Path("runs/s/train.log").read_text()
     assert _first_std("runs/s") == pytest.approx(0.007, rel=0.05)
@@ -218,6 +225,7 @@ def test_a_reach_kick_on_a_residual_kick_starts_a_residual_run(runner, tmp_path,
     import shutil
 
     from kicklab.env import make_env
+    from kicklab.episodes import run_episode
     from kicklab.kicks.reach import ReachKick
     from kicklab.kicks.residual import ResidualKick
 
@@ -237,13 +245,7 @@ def test_a_reach_kick_on_a_residual_kick_starts_a_residual_run(runner, tmp_path,
     assert isinstance(inner, ResidualKick) and inner.base.name == "r"
     env = make_env("naotoe", "straight")
     try:
-        obs, _ = env.reset(seed=5)
-        kick.reset(env.actions)
-        done, cycle = False, 0
-        while not done:
-            obs, _, done, _, info = env.step(kick.act(obs, cycle))
-            cycle += 1
-        assert info["distance"] >= 0
+        assert run_episode(env, kick, 5).distance >= 0
     finally:
         env.close()
 
