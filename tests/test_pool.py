@@ -122,14 +122,24 @@ def collect_in_pieces(pool: EnvPool, pieces=(7, 1, 40, 25)) -> list[Episode]:
     return [ep for n in pieces for ep in pool.collect(policy, n, timeout=30)]
 
 
+def until_two_each(pool: EnvPool, episodes: list[Episode], n_envs: int) -> list[Episode]:
+    """More collect calls until every env has two episodes: the async pool serves
+    whichever env is ready, so on a slow host one env may lag (CI was flaky)."""
+    for _ in range(50):
+        if min(map(len, by_env(episodes, n_envs))) >= 2:
+            break
+        episodes = episodes + pool.collect(policy, 25, timeout=30)
+    return episodes
+
+
 def test_async_and_sync_twins_match_sequential_runs():
     """Async and sync pools give every env the same episodes as running it alone."""
     n_envs = 5
     env_fn = functools.partial(counting_env, delay=0.002)
     with EnvPool(env_fn, n_envs, 2, seed=SEED, mode="async") as pool_a, \
             EnvPool(env_fn, n_envs, 2, seed=SEED, mode="sync") as pool_s:
-        got_a = by_env(collect_in_pieces(pool_a), n_envs)
-        got_s = by_env(collect_in_pieces(pool_s), n_envs)
+        got_a = by_env(until_two_each(pool_a, collect_in_pieces(pool_a), n_envs), n_envs)
+        got_s = by_env(until_two_each(pool_s, collect_in_pieces(pool_s), n_envs), n_envs)
     for i in range(n_envs):
         ref = reference(i, SEED + i, max(len(got_a[i]), len(got_s[i])))
         assert all(same(ep, r) for ep, r in zip(got_a[i], ref)), f"async env {i}"
@@ -141,7 +151,7 @@ def test_async_and_sync_twins_match_sequential_runs():
 def test_terminal_and_reset_observations():
     """An episode ends on the env's final observation; the next starts from a reset one."""
     with EnvPool(counting_env, 3, 2, seed=SEED) as pool:
-        groups = by_env(pool.collect(policy, 60), 3)
+        groups = by_env(until_two_each(pool, pool.collect(policy, 60), 3), 3)
     for group in groups:
         assert len(group) >= 2
         for ep, nxt in zip(group, group[1:]):
