@@ -16,11 +16,14 @@ measured on ``--test-episodes`` seeds from 960,000,000, never tuned on, on the e
 band (-30..30 deg, as ``benchmarks/trained_kicks.py`` scores).  Before and after are printed,
 with how well the kick follows its inputs, and the gains are written as a kick file
 (``--out``) that ``load_kick``, ``kicklab eval`` and ``kicklab train --init`` read.
+A ``--start`` file's other fields (``aim_full``, ``aim_distances``, ``residual_distances``)
+are kept and written out with the gains.
 """
 
 from __future__ import annotations
 
 import argparse
+import dataclasses
 import json
 import multiprocessing as mp
 
@@ -72,8 +75,7 @@ def aim_kick(base, layout: list[tuple[str, str]], x: np.ndarray, start: Aim,
     tables = {t: dict(getattr(start, t)) for t in AIM_TABLES}
     for (table, key), g in zip(layout, np.asarray(x, dtype=float)):
         tables[table][key] = float(g)
-    return ReachKick(name, base, {}, 0.5, 0.5,
-                     aim=Aim(**tables, full_deg=start.full_deg, distances=start.distances))
+    return ReachKick(name, base, {}, 0.5, 0.5, aim=dataclasses.replace(start, **tables))
 
 
 def _init(kick_ref: str, layout: list[tuple[str, str]], start: Aim) -> None:
@@ -122,8 +124,10 @@ def aim_toml(name: str, base: str, aim: Aim, made_by: str) -> str:
     lines = [f"# Aim offsets for {base}, found by benchmarks/tune_aim.py.",
              f"name = {json.dumps(name)}", f"base = {json.dumps(base)}",
              f"aim_full = {aim.full_deg!r}",
-             f"aim_distances = [{aim.distances[0]!r}, {aim.distances[1]!r}]",
-             f"made_by = {json.dumps(made_by)}"]
+             f"aim_distances = [{aim.distances[0]!r}, {aim.distances[1]!r}]"]
+    if aim.residual is not None:
+        lines.append(f"residual_distances = [{aim.residual[0]!r}, {aim.residual[1]!r}]")
+    lines.append(f"made_by = {json.dumps(made_by)}")
     for table in AIM_TABLES:
         gains = {k: g for k, g in getattr(aim, table).items() if round(g, 4)}
         if gains:

@@ -106,6 +106,52 @@ def test_a_cycle_window_limits_an_offset_to_its_cycles(env, ppo):
     assert kick.act(obs, 5)[col] == pytest.approx(min(1.0, ppo.act(obs, 5)[col] + 0.3), abs=1e-6)
 
 
+def test_residual_distances_scale_the_base_residual(env, ppo):
+    """residual_distances [5, 8]: at 8 m and beyond the residual base plays as it is, at 5 m
+    and below its base's base alone, half the residual at 6.5 m."""
+    from kicklab.kicks.residual import combine
+
+    kick = ReachKick("r", ppo, {}, 0.5, 0.5, aim=Aim(residual=(5.0, 8.0)))
+    for distance, scale in ((8.0, 1.0), (10.0, 1.0), (5.0, 0.0), (3.0, 0.0), (6.5, 0.5)):
+        obs = _obs(env, 0.0, distance)
+        kick.reset(env.actions)
+        ppo.reset(env.actions)
+        got = [kick.act(obs, c) for c in range(3)]
+        want = [combine(ppo.base.act(obs, c), scale * ppo.policy.act(obs, c)) for c in range(3)]
+        assert all(np.allclose(g, w, atol=1e-6) for g, w in zip(got, want)), distance
+    assert kick.meta["task"] == "multidir"
+
+
+def test_residual_distances_file_round_trips_and_needs_a_residual_base(tmp_path, ppo):
+    """A file with only residual_distances loads (and tune_aim writes it back); on a base that
+    is not a residual kick it is a one-line error."""
+    from benchmarks.tune_aim import aim_toml
+
+    path = tmp_path / "aim.toml"
+    path.write_text('name = "a"\nbase = "ppo"\nresidual_distances = [5.0, 8.0]\n')
+    kick = load_kick(str(path))
+    assert kick.aim.residual == (5.0, 8.0)
+    path.write_text(aim_toml("a", "ppo", kick.aim, "test"))
+    assert load_kick(str(path)).aim == kick.aim
+    path.write_text('name = "a"\nbase = "keyframe"\nresidual_distances = [5.0, 8.0]\n')
+    with pytest.raises(KicklabError, match="residual_distances: needs a residual base kick"):
+        load_kick(str(path))
+
+
+def test_residual_distances_kick_survives_packing_as_a_residual_base(tmp_path, env):
+    """A residual run's base packed from a residual_distances file acts as the file does."""
+    from kicklab.kicks.residual import pack_base, unpack_base
+
+    path = tmp_path / "aim.toml"
+    path.write_text('name = "a"\nbase = "ppo"\nresidual_distances = [5.0, 8.0]\n')
+    kick, back = load_kick(str(path)), unpack_base(*pack_base(path))
+    assert back.aim.residual == (5.0, 8.0)
+    obs = _obs(env, 10.0, 6.0)
+    for k in (kick, back):
+        k.reset(env.actions)
+    assert all(np.array_equal(kick.act(obs, c), back.act(obs, c)) for c in range(3))
+
+
 @pytest.mark.parametrize("body,where", [
     ('[aim_left]\n"rle2@9-4" = 0.1\n', "aim_left.rle2@9-4"),
     ('[aim_left]\n"rle2@3-18" = 0.1\n', "aim_left.rle2@3-18"),
@@ -117,6 +163,8 @@ def test_a_cycle_window_limits_an_offset_to_its_cycles(env, ppo):
     ("[shorten]\nrle4 = 2.0\n", "shorten.rle4"),
     ("reach_ref = 0.2\n[aim_left]\nrle2 = 0.1\n", "reach_span"),
     ("", "gain"),
+    ("residual_distances = [8.0, 5.0]\n", "residual_distances"),
+    ("residual_distances = [5.0]\n", "residual_distances"),
 ])
 def test_bad_aim_file_is_one_line_naming_file_and_field(tmp_path, body, where):
     """Each bad aim file is one KicklabError line naming the file and the field."""

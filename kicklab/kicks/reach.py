@@ -31,6 +31,12 @@ a file gives at least one table.  All offsets are fixed at the first learning cy
     rle4_speed = -0.5           # a key ending in _speed moves the joint's max-speed entry
     "rle2@4-8" = 0.2            # @A-B: only on learning cycles A..B (0-based, inclusive)
 
+On a residual base kick (a base residual policy on its own base), ``residual_distances =
+[A, B]`` scales the residual by the desired distance: none of it below A m, all of it from B
+m, linearly between (the base's base alone kicks shorter, so this controls the distance)::
+
+    residual_distances = [5.6, 8.1]
+
 A relative ``base`` path is read from the file's folder.  ``kicklab train --init FILE``
 clones a reach kick into the policy (starting from the base kick's weights when the base
 is a trained kick), so PPO goes on from the corrected kick.
@@ -46,6 +52,7 @@ from pathlib import Path
 import numpy as np
 
 from kicklab.errors import KicklabError
+from kicklab.kicks.residual import ResidualKick, combine
 from kicklab.layout import DISTANCE_SCALE, ActionMap, obs_fields, task_columns
 from kicklab.robot import get_robot
 from kicklab.scenario import KICK_CYCLES
@@ -57,7 +64,7 @@ WINDOW_MARK = "@"  #: ``rle2@4-8``: the offset applies on learning cycles 4..8 o
 REACH_KEYS = ("reach_ref", "reach_span", "gain")
 AIM_TABLES = ("aim_left", "aim_right", "shorten")
 KEYS = {"name", "robot", "description", "made_by", "base", "aim_full", "aim_distances",
-        *REACH_KEYS, *AIM_TABLES}
+        "residual_distances", *REACH_KEYS, *AIM_TABLES}
 
 
 @dataclass(frozen=True)
@@ -69,6 +76,15 @@ class Aim:
     shorten: dict[str, float] = field(default_factory=dict)  #: at the shortest distance
     full_deg: float = 45.0
     distances: tuple[float, float] = (3.0, 10.0)
+    #: (A, B): a residual base's residual scaled 0 below A m desired, 1 from B m (None: 1)
+    residual: tuple[float, float] | None = None
+
+    def residual_scale(self, distance_m: float) -> float:
+        """How much of a residual base kick's residual plays at this desired distance."""
+        if self.residual is None:
+            return 1.0
+        lo, hi = self.residual
+        return float(np.clip((distance_m - lo) / (hi - lo), 0.0, 1.0))
 
     def weights(self, direction_rad: float, distance_m: float) -> dict[str, float]:
         """How much of each table (by its name in AIM_TABLES) applies for this desired
@@ -90,7 +106,10 @@ class ReachKick:
         self.reach_ref, self.reach_span = reach_ref, reach_span
         self.gains, self.base_path, self.description = dict(gains), base_path, description
         self.aim = aim or Aim()
-        aims = any(getattr(self.aim, t) for t in AIM_TABLES)
+        if self.aim.residual is not None and not isinstance(base, ResidualKick):
+            raise KicklabError(f"reach kick {name!r}: residual_distances needs a residual "
+                               f"base kick, {base.name!r} is not one")
+        aims = any(getattr(self.aim, t) for t in AIM_TABLES) or self.aim.residual is not None
         base_task = getattr(base, "meta", {}).get("task") or "straight"
         self.meta = {"name": name, "robot": self.robot,
                      "task": "multidir" if aims else base_task}  #: what the kick is for
@@ -101,6 +120,7 @@ class ReachKick:
         self._gain = self._vector(self.gains)
         self._aim = {t: self._vector(getattr(self.aim, t)) for t in AIM_TABLES}
         self._offset = np.zeros_like(self._gain)
+        self._scale = 1.0
 
     def _vector(self, gains: dict[str, float]) -> np.ndarray:
         """Per-entry gains (``rle4`` angle, ``rle4_speed`` speed, ``rle2@4-8`` on cycles 4..8
@@ -114,28 +134,39 @@ class ReachKick:
     def reset(self, actions: ActionMap) -> None:
         """Reset the base kick; the offset is set at the first learning cycle."""
         self.base.reset(actions)
-        self._offset = np.zeros_like(self._gain)
+        self._offset, self._scale = np.zeros_like(self._gain), 1.0
 
     def ramp(self, obs: np.ndarray) -> float:
         """0 for a ball up to ``reach_ref`` ahead of the torso, 1 from ``reach_ref + span``."""
         ahead = float(obs[self._ball_forward])
         return float(np.clip((ahead - self.reach_ref) / self.reach_span, 0.0, 1.0))
 
+    def desired(self, obs: np.ndarray) -> tuple[float, float]:
+        """(direction rad, distance m) the task asks for in ``obs``."""
+        return float(obs[self._task[0]]), float(obs[self._task[1]]) / DISTANCE_SCALE
+
     def offset(self, obs: np.ndarray) -> np.ndarray:
         """The action offset per learning cycle (rows) for a kick that starts from ``obs``."""
         out = self._gain * self.ramp(obs) if self.gains else np.zeros_like(self._gain)
-        weights = self.aim.weights(float(obs[self._task[0]]),
-                                   float(obs[self._task[1]]) / DISTANCE_SCALE)
+        weights = self.aim.weights(*self.desired(obs))
         for key, w in weights.items():
             if w:
                 out = out + w * self._aim[key]
         return out
 
+    def base_action(self, obs: np.ndarray, cycle: int) -> np.ndarray:
+        """The base kick's action, its residual scaled by ``residual_distances`` if given."""
+        if self.aim.residual is None:
+            return self.base.act(obs, cycle)
+        return combine(self.base.base.act(obs, cycle),
+                       self._scale * self.base.policy.act(obs, cycle))
+
     def act(self, obs: np.ndarray, cycle: int) -> np.ndarray:
         """The base kick's action plus the offset fixed from ``obs`` at cycle 0."""
         if cycle == 0:
             self._offset = self.offset(obs)
-        action = self.base.act(obs, cycle)
+            self._scale = self.aim.residual_scale(self.desired(obs)[1])
+        action = self.base_action(obs, cycle)
         offset = self._offset[min(cycle, KICK_CYCLES - 1)]
         if not offset.any():
             return action
@@ -207,17 +238,22 @@ def reach_from_raw(path: Path, raw: dict, base, base_file: Path | None = None) -
     if "robot" in raw and str(raw["robot"]) != base.robot:
         raise _fail(path, "robot", f"{raw['robot']!r}, but the base kick is for {base.robot!r}")
     gains = _gains(path, "gain", raw["gain"], base.robot) if "gain" in raw else {}
+    aim = _aim(path, raw, base.robot)
+    if aim.residual is not None and not isinstance(base, ResidualKick):
+        raise _fail(path, "residual_distances", f"needs a residual base kick, {raw['base']} "
+                    "is not one")
     return ReachKick(str(raw["name"]), base, gains, ref, span, base_file,
-                     str(raw.get("description", "")), _aim(path, raw, base.robot))
+                     str(raw.get("description", "")), aim)
 
 
 def _reach_fields(path: Path, raw: dict) -> tuple[float, float]:
     """(reach_ref, reach_span), checked; (0.5, 0.5) unused values when the file has no reach."""
     given = [k for k in REACH_KEYS if k in raw]
     if not given:
-        if not any(t in raw for t in AIM_TABLES):
+        if not any(t in raw for t in (*AIM_TABLES, "residual_distances")):
             raise _fail(path, "gain", "missing field: give the reach fields "
-                        f"({', '.join(REACH_KEYS)}) or an aim table ({', '.join(AIM_TABLES)})")
+                        f"({', '.join(REACH_KEYS)}), an aim table ({', '.join(AIM_TABLES)}) "
+                        "or residual_distances")
         return 0.5, 0.5
     for key in REACH_KEYS:
         if key not in raw:
@@ -242,7 +278,20 @@ def _aim(path: Path, raw: dict, robot: str) -> Aim:
     if not 0.0 < lo < hi:
         raise _fail(path, "aim_distances", f"need 0 < shortest < longest, got {dists}")
     tables = {t: _gains(path, t, raw[t], robot) if t in raw else {} for t in AIM_TABLES}
-    return Aim(**tables, full_deg=full, distances=(lo, hi))
+    return Aim(**tables, full_deg=full, distances=(lo, hi), residual=_residual(path, raw))
+
+
+def _residual(path: Path, raw: dict) -> tuple[float, float] | None:
+    """``residual_distances``, checked (None when not given)."""
+    if "residual_distances" not in raw:
+        return None
+    dists = raw["residual_distances"]
+    if not isinstance(dists, list) or len(dists) != 2:
+        raise _fail(path, "residual_distances", "must be [none below, all from] in m")
+    lo, hi = (_number(path, "residual_distances", d) for d in dists)
+    if not 0.0 <= lo < hi:
+        raise _fail(path, "residual_distances", f"need 0 <= A < B, got {dists}")
+    return lo, hi
 
 
 def _gains(path: Path, table: str, raw, robot: str) -> dict[str, float]:
