@@ -41,6 +41,7 @@ from kicklab.episodes import run_episode
 from kicklab.kicks import load_kick
 from kicklab.kicks.reach import (
     AIM_TABLES,
+    MAX_GAIN,
     SPEED_SUFFIX,
     WINDOW_MARK,
     Aim,
@@ -71,9 +72,10 @@ def entries(robot: str, legs: str, kinds: str) -> list[str]:
 
 def aim_kick(base, layout: list[tuple[str, str]], x: np.ndarray, start: Aim,
              name: str = "ppo-aim") -> ReachKick:
-    """``start``'s tables with the (table, key) entries of ``layout`` set from ``x``."""
+    """``start``'s tables with the (table, key) entries of ``layout`` set from ``x``, each
+    clipped to the +-MAX_GAIN a kick file allows (so the kick tuned is the kick written)."""
     tables = {t: dict(getattr(start, t)) for t in AIM_TABLES}
-    for (table, key), g in zip(layout, np.asarray(x, dtype=float)):
+    for (table, key), g in zip(layout, np.clip(np.asarray(x, dtype=float), -MAX_GAIN, MAX_GAIN)):
         tables[table][key] = float(g)
     return ReachKick(name, base, {}, 0.5, 0.5, aim=dataclasses.replace(start, **tables))
 
