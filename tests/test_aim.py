@@ -190,9 +190,9 @@ def test_tune_aim_file_round_trips(tmp_path, ppo):
     path.write_text(aim_toml("a", "ppo", kick.aim, "test"))
     back = load_kick(str(path))
     assert back.aim == kick.aim
+    assert back._aim["shorten"][0, 2 * back._leg.index("rle4") + 1] == -0.5
+    assert back._aim["aim_left"][0, 2 * back._leg.index("rle2")] == 0.1
     wide = aim_kick(ppo, layout, [-1.3, 0.1, 1.2], Aim(distances=(3.0, 6.0)))
     assert wide.aim.shorten["rle4_speed"] == -1.0 and wide.aim.aim_right["rle6@5-8"] == 1.0
     path.write_text(aim_toml("a", "ppo", wide.aim, "test"))
     assert load_kick(str(path)).aim == wide.aim  # a gain past the file's limit is clipped
-    assert back._aim["shorten"][0, 2 * back._leg.index("rle4") + 1] == -0.5
-    assert back._aim["aim_left"][0, 2 * back._leg.index("rle2")] == 0.1

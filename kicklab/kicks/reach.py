@@ -158,8 +158,10 @@ class ReachKick:
         """The base kick's action, its residual scaled by ``residual_distances`` if given."""
         if self.aim.residual is None:
             return self.base.act(obs, cycle)
-        return combine(self.base.base.act(obs, cycle),
-                       self._scale * self.base.policy.act(obs, cycle))
+        base = self.base.base.act(obs, cycle)
+        if self._scale == 0.0:  # no residual: skip its forward pass
+            return combine(base, np.zeros_like(base))
+        return combine(base, self._scale * self.base.policy.act(obs, cycle))
 
     def act(self, obs: np.ndarray, cycle: int) -> np.ndarray:
         """The base kick's action plus the offset fixed from ``obs`` at cycle 0."""
