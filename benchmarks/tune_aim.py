@@ -46,6 +46,7 @@ from kicklab.kicks.reach import (
     WINDOW_MARK,
     Aim,
     ReachKick,
+    is_curve,
     split_entry,
 )
 from kicklab.robot import get_robot
@@ -90,10 +91,15 @@ def _init(kick_ref: str, layout: list[tuple[str, str]], start: Aim) -> None:
 
 
 def _rows(job: tuple) -> list[tuple]:
-    """(reward, fell, kicked deg, desired deg, distance, desired distance) per seed."""
+    """``episode_rows`` of one candidate on one band's seeds."""
     x, band, seeds = job
     kick = aim_kick(_worker["base"], _worker["layout"], x, _worker["start"])
-    env = _worker["envs"][band]
+    return episode_rows(_worker["envs"][band], kick, seeds)
+
+
+def episode_rows(env, kick, seeds) -> list[tuple]:
+    """(reward, fell, kicked deg, desired deg, distance, desired distance) of ``kick`` per
+    seed in ``env``."""
     out = []
     for s in seeds:
         r = run_episode(env, kick, s)
@@ -121,14 +127,15 @@ def describe(rows: np.ndarray) -> str:
             f"slope {d_slope:.2f}, distance slope {l_slope:.2f}, direction error {err:.1f} deg")
 
 
-def aim_toml(name: str, base: str, aim: Aim, made_by: str) -> str:
-    """The kick file for these gains."""
-    lines = [f"# Aim offsets for {base}, found by benchmarks/tune_aim.py.",
+def aim_toml(name: str, base: str, aim: Aim, made_by: str,
+             by: str = "benchmarks/tune_aim.py") -> str:
+    """The kick file for these gains (found by the script ``by``)."""
+    lines = [f"# Aim offsets for {base}, found by {by}.",
              f"name = {json.dumps(name)}", f"base = {json.dumps(base)}",
              f"aim_full = {aim.full_deg!r}",
-             f"aim_distances = [{aim.distances[0]!r}, {aim.distances[1]!r}]"]
+             f"aim_distances = {spec_toml(aim.distances)}"]
     if aim.residual is not None:
-        lines.append(f"residual_distances = [{aim.residual[0]!r}, {aim.residual[1]!r}]")
+        lines.append(f"residual_distances = {spec_toml(aim.residual)}")
     lines.append(f"made_by = {json.dumps(made_by)}")
     for table in AIM_TABLES:
         gains = {k: g for k, g in getattr(aim, table).items() if round(g, 4)}
@@ -136,6 +143,13 @@ def aim_toml(name: str, base: str, aim: Aim, made_by: str) -> str:
             lines += ["", f"[{table}]"] + [f"{_toml_key(k)} = {round(g, 4)!r}"
                                            for k, g in gains.items()]
     return "\n".join(lines) + "\n"
+
+
+def spec_toml(spec) -> str:
+    """A distance field as TOML: ``[lo, hi]`` or a curve ``[[m, value], ...]``."""
+    if is_curve(spec):
+        return "[" + ", ".join(f"[{d!r}, {v!r}]" for d, v in spec) + "]"
+    return f"[{spec[0]!r}, {spec[1]!r}]"
 
 
 def _window_ok(key: str) -> bool:

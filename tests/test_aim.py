@@ -152,6 +152,49 @@ def test_residual_distances_kick_survives_packing_as_a_residual_base(tmp_path, e
     assert all(np.array_equal(kick.act(obs, c), back.act(obs, c)) for c in range(3))
 
 
+def test_distance_curves_interpolate_and_are_flat_beyond_their_ends():
+    """A curve's value is its points' linear interpolation, its end values beyond them; a
+    (lo, hi) pair is the curve from 1 to 0 (shorten) or 0 to 1 (residual)."""
+    curve = ((3.0, 0.9), (4.8, 0.3), (4.9, 0.7), (8.0, 0.0))
+    aim = Aim(shorten={"rle4": 0.3}, distances=curve, residual=((4.8, 0.0), (4.9, 1.0)))
+    for d, share in ((2.0, 0.9), (3.0, 0.9), (3.9, 0.6), (4.85, 0.5), (6.45, 0.35), (9.0, 0.0)):
+        assert aim.weights(0.0, d)["shorten"] == pytest.approx(share), d
+    for d, scale in ((3.0, 0.0), (4.8, 0.0), (4.85, 0.5), (4.9, 1.0), (10.0, 1.0)):
+        assert aim.residual_scale(d) == pytest.approx(scale), d
+    pair = Aim(distances=(3.0, 7.0), residual=(5.0, 8.0))
+    assert pair.weights(0.0, 4.0)["shorten"] == pytest.approx(0.75)
+    assert pair.residual_scale(7.25) == pytest.approx(0.75)
+
+
+def test_distance_curve_file_round_trips(tmp_path):
+    """A file with curves for both distance fields loads, and tune_aim writes it back."""
+    from benchmarks.tune_aim import aim_toml
+
+    path = tmp_path / "aim.toml"
+    path.write_text('name = "a"\nbase = "ppo"\naim_distances = [[3, 0.9], [8, 0]]\n'
+                    'residual_distances = [[4.8, 0.0], [4.9, 1.0], [9.0, 0.5]]\n'
+                    '[shorten]\nrle4_speed = -1.0\n')
+    kick = load_kick(str(path))
+    assert kick.aim.distances == ((3.0, 0.9), (8.0, 0.0))
+    assert kick.aim.residual_scale(9.5) == pytest.approx(0.5)
+    path.write_text(aim_toml("a", "ppo", kick.aim, "test"))
+    assert load_kick(str(path)).aim == kick.aim
+
+
+def test_tune_curve_steps_where_the_residual_choice_changes():
+    """tune_curve's curves pass through every grid choice, and step half way between two
+    points whose residual choice differs, the shorten share stepping with it."""
+    from benchmarks.tune_curve import STEP, curves
+
+    short, resid = curves([3.0, 4.0, 5.0], [(0.6, 0.0), (0.3, 0.0), (0.7, 1.0)])
+    aim = Aim(shorten={"rle4": 0.1}, distances=short, residual=resid)
+    for d, share, scale in ((3.0, 0.6, 0.0), (3.5, 0.45, 0.0), (4.0, 0.3, 0.0),
+                            (4.5 - STEP, 0.3, 0.0), (4.5 + STEP, 0.7, 1.0), (5.0, 0.7, 1.0)):
+        assert aim.weights(0.0, d)["shorten"] == pytest.approx(share), d
+        assert aim.residual_scale(d) == pytest.approx(scale), d
+    assert curves([3.0, 4.0], [(0.5, None), (0.2, None)])[1] is None
+
+
 @pytest.mark.parametrize("body,where", [
     ('[aim_left]\n"rle2@9-4" = 0.1\n', "aim_left.rle2@9-4"),
     ('[aim_left]\n"rle2@3-18" = 0.1\n', "aim_left.rle2@3-18"),
@@ -165,6 +208,11 @@ def test_residual_distances_kick_survives_packing_as_a_residual_base(tmp_path, e
     ("", "gain"),
     ("residual_distances = [8.0, 5.0]\n", "residual_distances"),
     ("residual_distances = [5.0]\n", "residual_distances"),
+    ("residual_distances = [[5.0, 0.0]]\n", "residual_distances"),
+    ("residual_distances = [[5.0, 0.0], [4.0, 1.0]]\n", "residual_distances"),
+    ("aim_distances = [[3.0, 1.5], [8.0, 0.0]]\n[shorten]\nrle4 = 0.1\n", "aim_distances"),
+    ("aim_distances = [[3.0, 1.0], [8.0]]\n[shorten]\nrle4 = 0.1\n", "aim_distances"),
+    ("aim_distances = [[3.0, 1.0], 8.0]\n[shorten]\nrle4 = 0.1\n", "aim_distances"),
 ])
 def test_bad_aim_file_is_one_line_naming_file_and_field(tmp_path, body, where):
     """Each bad aim file is one KicklabError line naming the file and the field."""

@@ -37,6 +37,13 @@ m, linearly between (the base's base alone kicks shorter, so this controls the d
 
     residual_distances = [5.6, 8.1]
 
+Either field may instead give a curve, points ``[distance m, value]`` with increasing
+distances, interpolated linearly and flat beyond its ends (values 0..1: the share of
+``[shorten]`` for ``aim_distances``, of the residual for ``residual_distances``)::
+
+    aim_distances = [[3.0, 0.9], [4.8, 0.3], [4.9, 0.7], [8.0, 0.0]]
+    residual_distances = [[4.8, 0.0], [4.9, 1.0]]
+
 A relative ``base`` path is read from the file's folder.  ``kicklab train --init FILE``
 clones a reach kick into the policy (starting from the base kick's weights when the base
 is a trained kick), so PPO goes on from the corrected kick.
@@ -63,6 +70,8 @@ SPEED_SUFFIX = "_speed"  #: ``rle4_speed`` names the max-speed entry of ``rle4``
 WINDOW_MARK = "@"  #: ``rle2@4-8``: the offset applies on learning cycles 4..8 only
 REACH_KEYS = ("reach_ref", "reach_span", "gain")
 AIM_TABLES = ("aim_left", "aim_right", "shorten")
+#: a distance field: (lo, hi) in m, or a curve ((distance m, value 0..1), ...)
+Spec = tuple[float, float] | tuple[tuple[float, float], ...]
 KEYS = {"name", "robot", "description", "made_by", "base", "aim_full", "aim_distances",
         "residual_distances", *REACH_KEYS, *AIM_TABLES}
 
@@ -75,25 +84,38 @@ class Aim:
     aim_right: dict[str, float] = field(default_factory=dict)  #: at -full_deg (right)
     shorten: dict[str, float] = field(default_factory=dict)  #: at the shortest distance
     full_deg: float = 45.0
-    distances: tuple[float, float] = (3.0, 10.0)
-    #: (A, B): a residual base's residual scaled 0 below A m desired, 1 from B m (None: 1)
-    residual: tuple[float, float] | None = None
+    #: (lo, hi): all of ``shorten`` at lo m desired, none from hi m; or a curve of points
+    distances: Spec = (3.0, 10.0)
+    #: (A, B): a residual base's residual scaled 0 below A m desired, 1 from B m; or a curve
+    #: of points (None: 1 everywhere)
+    residual: Spec | None = None
 
     def residual_scale(self, distance_m: float) -> float:
         """How much of a residual base kick's residual plays at this desired distance."""
         if self.residual is None:
             return 1.0
-        lo, hi = self.residual
-        return float(np.clip((distance_m - lo) / (hi - lo), 0.0, 1.0))
+        return interpolate(self.residual, distance_m, (0.0, 1.0))
 
     def weights(self, direction_rad: float, distance_m: float) -> dict[str, float]:
         """How much of each table (by its name in AIM_TABLES) applies for this desired
         direction and distance."""
         turn = min(1.0, abs(math.degrees(direction_rad)) / self.full_deg)
-        lo, hi = self.distances
         return {"aim_left": turn if direction_rad > 0 else 0.0,
                 "aim_right": turn if direction_rad < 0 else 0.0,
-                "shorten": float(np.clip((hi - distance_m) / (hi - lo), 0.0, 1.0))}
+                "shorten": interpolate(self.distances, distance_m, (1.0, 0.0))}
+
+
+def is_curve(spec: Spec) -> bool:
+    """True for a curve of (distance, value) points, False for a (lo, hi) pair."""
+    return not isinstance(spec[0], (int, float))
+
+
+def interpolate(spec: Spec, distance_m: float, ends: tuple[float, float]) -> float:
+    """A distance field's value at ``distance_m``: a (lo, hi) pair takes ``ends`` at lo and
+    hi, a curve its own points; linear between, flat beyond the ends."""
+    points = spec if is_curve(spec) else ((spec[0], ends[0]), (spec[1], ends[1]))
+    xs, ys = zip(*points)
+    return float(np.interp(distance_m, xs, ys))
 
 
 class ReachKick:
@@ -274,26 +296,50 @@ def _aim(path: Path, raw: dict, robot: str) -> Aim:
     if not 0.0 < full <= 90.0:
         raise _fail(path, "aim_full", f"{full} deg outside 0..90")
     dists = raw.get("aim_distances", [3.0, 10.0])
-    if not isinstance(dists, list) or len(dists) != 2:
-        raise _fail(path, "aim_distances", "must be [shortest, longest] in m")
-    lo, hi = (_number(path, "aim_distances", d) for d in dists)
-    if not 0.0 < lo < hi:
-        raise _fail(path, "aim_distances", f"need 0 < shortest < longest, got {dists}")
+    if _looks_like_curve(dists):
+        spec = _curve(path, "aim_distances", dists)
+    else:
+        if not isinstance(dists, list) or len(dists) != 2:
+            raise _fail(path, "aim_distances", "must be [shortest, longest] in m or a curve "
+                        "[[m, share], ...]")
+        spec = tuple(_number(path, "aim_distances", d) for d in dists)
+        if not 0.0 < spec[0] < spec[1]:
+            raise _fail(path, "aim_distances", f"need 0 < shortest < longest, got {dists}")
     tables = {t: _gains(path, t, raw[t], robot) if t in raw else {} for t in AIM_TABLES}
-    return Aim(**tables, full_deg=full, distances=(lo, hi), residual=_residual(path, raw))
+    return Aim(**tables, full_deg=full, distances=spec, residual=_residual(path, raw))
 
 
-def _residual(path: Path, raw: dict) -> tuple[float, float] | None:
+def _residual(path: Path, raw: dict) -> Spec | None:
     """``residual_distances``, checked (None when not given)."""
     if "residual_distances" not in raw:
         return None
     dists = raw["residual_distances"]
+    if _looks_like_curve(dists):
+        return _curve(path, "residual_distances", dists)
     if not isinstance(dists, list) or len(dists) != 2:
-        raise _fail(path, "residual_distances", "must be [none below, all from] in m")
+        raise _fail(path, "residual_distances", "must be [none below, all from] in m or a "
+                    "curve [[m, share], ...]")
     lo, hi = (_number(path, "residual_distances", d) for d in dists)
     if not 0.0 <= lo < hi:
         raise _fail(path, "residual_distances", f"need 0 <= A < B, got {dists}")
     return lo, hi
+
+
+def _looks_like_curve(value) -> bool:
+    return isinstance(value, list) and any(isinstance(v, list) for v in value)
+
+
+def _curve(path: Path, key: str, value: list) -> tuple[tuple[float, float], ...]:
+    """A curve field: at least two [distance m, value 0..1] points, distances increasing."""
+    if len(value) < 2 or not all(isinstance(p, list) and len(p) == 2 for p in value):
+        raise _fail(path, key, "a curve is a list of at least two [distance m, value] points")
+    points = tuple((_number(path, key, d), _number(path, key, v)) for d, v in value)
+    xs = [d for d, _ in points]
+    if xs[0] < 0.0 or any(b <= a for a, b in zip(xs, xs[1:])):
+        raise _fail(path, key, f"curve distances must be >= 0 and increasing, got {xs}")
+    if any(not 0.0 <= v <= 1.0 for _, v in points):
+        raise _fail(path, key, f"curve values must lie in 0..1, got {[v for _, v in points]}")
+    return points
 
 
 def _gains(path: Path, table: str, raw, robot: str) -> dict[str, float]:
