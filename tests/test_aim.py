@@ -181,6 +181,19 @@ def test_distance_curve_file_round_trips(tmp_path):
     assert load_kick(str(path)).aim == kick.aim
 
 
+def test_tune_aim_keeps_the_start_when_no_candidate_beats_it():
+    """tune_aim keeps whichever of best candidate, CMA-ES mean and start scores highest on
+    the test seeds, the earlier one on a tie."""
+    from benchmarks.tune_aim import keep_best
+
+    rows = {r: np.array([[r, 0.0], [r, 0.0]]) for r in (60.0, 62.0, 64.0)}
+    x = [np.full(2, k) for k in range(3)]
+    assert keep_best([("best", x[0], rows[62.0]), ("mean", x[1], rows[60.0]),
+                      ("start", x[2], rows[64.0])])[0] == "start"
+    assert keep_best([("best", x[0], rows[64.0]), ("mean", x[1], rows[64.0]),
+                      ("start", x[2], rows[60.0])])[0] == "best"
+
+
 def test_tune_curve_steps_where_the_residual_choice_changes():
     """tune_curve's curves pass through every grid choice, and step half way between two
     points whose residual choice differs, the shorten share stepping with it."""
