@@ -121,7 +121,7 @@ def evaluate(pool, x_list: list[np.ndarray], band, seeds: list[int],
 def keep_best(options: list[tuple[str, np.ndarray, np.ndarray]]) -> tuple[str, np.ndarray]:
     """(label, gains) of the option with the highest mean test reward; the first wins ties.
     Each option is (label, gains, its test rows)."""
-    label, gains, _ = max(options, key=lambda o: (o[2][:, 0].mean(), -options.index(o)))
+    label, gains, _ = max(options, key=lambda o: o[2][:, 0].mean())  # max keeps the first
     return label, gains
 
 

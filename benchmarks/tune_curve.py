@@ -76,10 +76,10 @@ def curves(grid, choices) -> tuple[tuple, tuple | None]:
 
 def _init(start: str, grid) -> None:
     """One worker: the start kick and an env per grid distance (and one for the test band)."""
-    _worker["kick"] = load_kick(start)
-    _worker["envs"] = {d: make_env("naotoe", "multidir", directions=TEST_BAND,
+    kick = _worker["kick"] = load_kick(start)
+    _worker["envs"] = {d: make_env(kick.robot, "multidir", directions=TEST_BAND,
                                    distances=(d, d), fall_credit=0.0) for d in grid}
-    _worker["test"] = make_env("naotoe", "multidir", directions=TEST_BAND,
+    _worker["test"] = make_env(kick.robot, "multidir", directions=TEST_BAND,
                                distances=(3.0, 10.0), fall_credit=0.0)
 
 

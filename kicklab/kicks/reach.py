@@ -295,33 +295,26 @@ def _aim(path: Path, raw: dict, robot: str) -> Aim:
     full = _number(path, "aim_full", raw.get("aim_full", 45.0))
     if not 0.0 < full <= 90.0:
         raise _fail(path, "aim_full", f"{full} deg outside 0..90")
-    dists = raw.get("aim_distances", [3.0, 10.0])
-    if _looks_like_curve(dists):
-        spec = _curve(path, "aim_distances", dists)
-    else:
-        if not isinstance(dists, list) or len(dists) != 2:
-            raise _fail(path, "aim_distances", "must be [shortest, longest] in m or a curve "
-                        "[[m, share], ...]")
-        spec = tuple(_number(path, "aim_distances", d) for d in dists)
-        if not 0.0 < spec[0] < spec[1]:
-            raise _fail(path, "aim_distances", f"need 0 < shortest < longest, got {dists}")
+    spec = _distance_field(path, "aim_distances", raw.get("aim_distances", [3.0, 10.0]),
+                           "shortest, longest", zero_ok=False)
+    residual = None if "residual_distances" not in raw else _distance_field(
+        path, "residual_distances", raw["residual_distances"], "none below, all from",
+        zero_ok=True)
     tables = {t: _gains(path, t, raw[t], robot) if t in raw else {} for t in AIM_TABLES}
-    return Aim(**tables, full_deg=full, distances=spec, residual=_residual(path, raw))
+    return Aim(**tables, full_deg=full, distances=spec, residual=residual)
 
 
-def _residual(path: Path, raw: dict) -> Spec | None:
-    """``residual_distances``, checked (None when not given)."""
-    if "residual_distances" not in raw:
-        return None
-    dists = raw["residual_distances"]
-    if _looks_like_curve(dists):
-        return _curve(path, "residual_distances", dists)
-    if not isinstance(dists, list) or len(dists) != 2:
-        raise _fail(path, "residual_distances", "must be [none below, all from] in m or a "
-                    "curve [[m, share], ...]")
-    lo, hi = (_number(path, "residual_distances", d) for d in dists)
-    if not 0.0 <= lo < hi:
-        raise _fail(path, "residual_distances", f"need 0 <= A < B, got {dists}")
+def _distance_field(path: Path, key: str, value, ends: str, zero_ok: bool) -> Spec:
+    """A distance field, checked: a [lo, hi] pair in m (``ends`` names the two; lo may be 0
+    with ``zero_ok``) or a curve."""
+    if _looks_like_curve(value):
+        return _curve(path, key, value)
+    if not isinstance(value, list) or len(value) != 2:
+        raise _fail(path, key, f"must be [{ends}] in m or a curve [[m, share], ...]")
+    lo, hi = (_number(path, key, d) for d in value)
+    if not (0.0 <= lo if zero_ok else 0.0 < lo) or not lo < hi:
+        raise _fail(path, key, f"need 0 {'<=' if zero_ok else '<'} {ends.replace(', ', ' < ')}, "
+                    f"got {value}")
     return lo, hi
 
 
