@@ -3,9 +3,12 @@
     python benchmarks/pool.py [--minutes 3] [--envs 2 4 8] [--workers 2] [--profile straight]
 
 For each env count, trains the profile's PPO for the same wall time with
-1. kicklab's async pool (``EnvPool(mode="async")``, ``workers`` processes),
-2. its synchronous twin (``mode="sync"``: lockstep over the same workers),
-3. SB3's ``SubprocVecEnv`` (one process per env) with ``PPO.learn``,
+1. kicklab's async pool (``EnvPool(mode="async")``, ``workers`` processes), the learner
+   computing the actions of whichever envs are ready,
+2. the same async pool with the workers acting themselves (``acting="workers"``: a numpy
+   copy of the policy in each worker, complete episodes sent back; pool "workers"),
+3. its synchronous twin (``mode="sync"``: lockstep over the same workers),
+4. SB3's ``SubprocVecEnv`` (one process per env) with ``PPO.learn``,
 and prints episodes completed, PPO updates done and the mean reward of the
 last update.  The ideal rate is the sum of the workers' single-env episode
 rates, measured first with ``workers`` processes each stepping one env with
@@ -81,10 +84,10 @@ class Row(NamedTuple):
     wall_s: float  # seconds from the first rollout's start to the end of the last update
 
 
-def run_pool(profile: Profile, mode: str, minutes: float) -> Row:
+def run_pool(profile: Profile, mode: str, minutes: float, acting: str = "learner") -> Row:
     """kicklab's PPO on the pool in ``mode`` (its wall time includes the workers' start)."""
     with tempfile.TemporaryDirectory() as root:
-        p = profile.with_overrides(hours=minutes / 60.0, checkpoint_minutes=1e6)
+        p = profile.with_overrides(hours=minutes / 60.0, checkpoint_minutes=1e6, acting=acting)
         run = RunFolder.create(root, f"bench-{mode}", p, "benchmarks/pool.py")
         train_run(run, pool_mode=mode)
         rows = run.metrics()
@@ -178,8 +181,8 @@ def main() -> None:
     ap.add_argument("--init", default="",
                     help="start every variant from this trained kick file (default: a fresh "
                     "network; a keyframe kick's cloning would take part of the wall time)")
-    ap.add_argument("--pools", nargs="+", default=["async", "sync", "subproc"],
-                    choices=["async", "sync", "subproc"])
+    ap.add_argument("--pools", nargs="+", default=["async", "workers", "sync", "subproc"],
+                    choices=["async", "workers", "sync", "subproc"])
     args = ap.parse_args()
     base = load_profile(args.profile).with_overrides(workers=args.workers, n_steps=args.n_steps,
                                                      init=args.init)
@@ -194,6 +197,8 @@ def main() -> None:
     for n in args.envs:
         p = base.with_overrides(envs=n)
         variants = {"async": ("kicklab async", lambda p=p: run_pool(p, "async", args.minutes)),
+                    "workers": ("kicklab async, workers act",
+                                lambda p=p: run_pool(p, "async", args.minutes, "workers")),
                     "sync": ("kicklab sync", lambda p=p: run_pool(p, "sync", args.minutes)),
                     "subproc": ("SB3 SubprocVecEnv", lambda p=p: run_subproc(p, args.minutes))}
         for label, fn in (variants[k] for k in args.pools):

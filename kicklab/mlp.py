@@ -18,8 +18,13 @@ import torch
 
 from kicklab.kickfile import actor_layer_keys
 
-ACTIVATIONS: dict[str, Callable[[np.ndarray], np.ndarray]] = {
-    "tanh": np.tanh, "relu": lambda x: np.maximum(x, 0.0)}
+
+def relu(x: np.ndarray) -> np.ndarray:
+    """max(x, 0), a module-level function so that a NumpyMLP pickles to pool workers."""
+    return np.maximum(x, 0.0)
+
+
+ACTIVATIONS: dict[str, Callable[[np.ndarray], np.ndarray]] = {"tanh": np.tanh, "relu": relu}
 LOG_SQRT_2PI = 0.5 * math.log(2.0 * math.pi)
 
 

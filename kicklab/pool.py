@@ -11,6 +11,14 @@ only: no dummy observations, no ignored actions, no stale observations. ``mode="
 is the lockstep twin (every env acts each round, like SB3's ``SubprocVecEnv``); for a
 deterministic policy both modes give every env the same sequence of episodes.
 
+``acting="workers"`` moves the policy into the workers: ``collect`` sends each worker a
+picklable numpy policy (``WorkerPolicy``), the workers step their envs with it on their
+own, and send only complete episodes back.  The learner then takes no CPU from the workers
+while they collect and wakes once per finished episode instead of once per batch step (on
+a 2-core machine the learner's share was most of the gap to the ideal rate, BENCHMARKS.md).
+Each env draws its action noise from its own generator, seeded like its first reset, so an
+env's episodes do not depend on how envs are spread over the workers.
+
 Protocol (tuples over one duplex pipe per worker)::
 
     worker -> pool   ("ready", observation_space, action_space)   once, envs built
@@ -19,7 +27,11 @@ Protocol (tuples over one duplex pipe per worker)::
                                  one per env of the last "act" (none at the start)
                          resets: [(env_id, first_obs), ...] the envs that (re)started
                      ("error", env_id, formatted_traceback)       then the worker exits
+                     ("episodes", [Episode, ...])                 acting="workers": the
+                                                                  episodes that just ended
     pool -> worker   ("act", env_ids, actions)                    one row per env id
+                     ("run", policy)   acting="workers": step the envs with this policy
+                     ("pause",)        acting="workers": stop stepping until the next run
                      ("close",)
 
 Each env of the pool is in one of the ``EnvState`` states; a message that does not fit
@@ -44,7 +56,7 @@ from collections import deque
 from collections.abc import Callable
 from dataclasses import dataclass, field
 from multiprocessing.connection import Connection
-from typing import Any
+from typing import Any, Protocol
 
 import gymnasium as gym
 import numpy as np
@@ -54,10 +66,19 @@ from kicklab.errors import KicklabError
 EnvFn = Callable[[int], gym.Env]
 PolicyFn = Callable[[np.ndarray], tuple[np.ndarray, dict[str, np.ndarray]]]
 MODES = ("async", "sync")
+ACTING = ("learner", "workers")
+#: the action-noise generator of env i is seeded with (first reset seed of env i, NOISE_KEY)
+NOISE_KEY = 7_919
 #: a restarted worker's env i resets first with seed + i + RESTART_SEED_STRIDE * restarts
 RESTART_SEED_STRIDE = 1_000_003
 CLOSE_JOIN_S = 2.0
+#: longest wait between two ``stop()`` checks of ``collect``
+POLL_S = 0.2
 _PIPE_ERRORS = (EOFError, OSError)
+
+
+class CollectStopped(Exception):
+    """``collect`` ended early because its ``stop()`` said so; the pool stays usable."""
 
 
 class PoolWorkerError(RuntimeError):
@@ -90,12 +111,21 @@ class Episode:
         return len(self.rewards)
 
 
+class WorkerPolicy(Protocol):
+    """A policy the workers run themselves (``acting="workers"``): picklable, numpy only."""
+
+    def act(self, obs: np.ndarray, noise: np.ndarray) -> tuple[np.ndarray, dict[str, np.ndarray]]:
+        """Actions (k, act_dim) and per-row extras for observations (k, obs_dim), given one
+        standard-normal draw (k, act_dim) per row from each env's own noise generator."""
+
+
 class EnvState(enum.Enum):
     """Where one env of the pool stands."""
 
     RESETTING = "resetting"  # the worker owes a reset observation
     WAITING_ACTION = "waiting_action"  # the pool holds an observation and owes an action
     STEPPING = "stepping"  # the worker owes the result of an action
+    WORKER_ACTING = "worker_acting"  # acting="workers": the worker runs the env itself
 
 
 @dataclass
@@ -146,20 +176,29 @@ class _WorkerLoop:
     stay in one batch (the learner computes their actions in one call)."""
 
     def __init__(self, conn: Connection, env_fn: EnvFn, env_ids: list[int],
-                 seeds: list[int]) -> None:
+                 seeds: list[int], acting: str = "learner") -> None:
         self.conn, self.env_fn = conn, env_fn
         self.envs: dict[int, gym.Env] = {}
-        self.env_ids, self.seeds = env_ids, seeds
-        self.handlers = {"act": self._act, "close": self._close}
+        self.env_ids, self.seeds, self.acting = env_ids, seeds, acting
+        self.handlers = {"act": self._act, "run": self._run, "pause": self._pause,
+                         "close": self._close}
         self.running = True
+        self.local: _LocalActing | None = None
+        self.policy: WorkerPolicy | None = None
 
     def run(self) -> None:
         """Serve the pool until it says close (or goes away)."""
         try:
             self._build()
-            _send(self.conn, ("steps", [], [self._reset(i, s)
-                                            for i, s in zip(self.env_ids, self.seeds)]))
+            first = [self._reset(i, s) for i, s in zip(self.env_ids, self.seeds)]
+            if self.acting == "workers":
+                self.local = _LocalActing(self, dict(first))
+            else:
+                _send(self.conn, ("steps", [], first))
             while self.running:
+                if self.policy is not None and not self.local.message_waiting():
+                    self.local.step_all(self.policy)
+                    continue
                 message = _recv(self.conn)
                 self.handlers[message[0]](*message[1:])
         except _EnvFailure as failure:
@@ -188,11 +227,63 @@ class _WorkerLoop:
                 ended.append(env_id)
         _send(self.conn, ("steps", rows, [self._reset(env_id, None) for env_id in ended]))
 
+    def _run(self, policy: WorkerPolicy) -> None:
+        self.policy = policy
+
+    def _pause(self) -> None:
+        self.policy = None
+
     def _close(self) -> None:
         self.running = False
         for env in self.envs.values():
             env.close()
         self.envs.clear()
+
+
+class _LocalActing:
+    """A worker's side of ``acting="workers"``: its envs' observations, episodes in flight
+    and noise generators; one ``step_all`` steps every env once with the worker's policy."""
+
+    def __init__(self, loop: _WorkerLoop, first_obs: dict[int, np.ndarray]) -> None:
+        self.loop, self.obs = loop, first_obs
+        self.trajs = {env_id: _Trajectory() for env_id in loop.env_ids}
+        self.noise = {env_id: np.random.default_rng([seed, NOISE_KEY])
+                      for env_id, seed in zip(loop.env_ids, loop.seeds)}
+        self.space = loop.envs[loop.env_ids[0]].action_space
+        self.selector = selectors.DefaultSelector()
+        self.selector.register(loop.conn, selectors.EVENT_READ)
+
+    def message_waiting(self) -> bool:
+        """True when the pool has sent something (checked between batches)."""
+        return bool(self.selector.select(0))
+
+    def step_all(self, policy: WorkerPolicy) -> None:
+        """One action for every env; the episodes that ended go to the pool in one message."""
+        ids = self.loop.env_ids
+        obs = np.stack([self.obs[i] for i in ids]).astype(np.float32, copy=False)
+        noise = np.stack([self.noise[i].standard_normal(self.space.shape) for i in ids])
+        actions, extras = _guarded(ids[0], self._act, policy, obs, noise)
+        sent = _clip_to(self.space, actions)
+        ended = []
+        for j, env_id in enumerate(ids):
+            traj = self.trajs[env_id]
+            traj.obs.append(obs[j])
+            traj.actions.append(actions[j])
+            traj.extras.append({name: value[j] for name, value in extras.items()})
+            new, reward, terminated, truncated, info = _guarded(
+                env_id, self.loop.envs[env_id].step, sent[j])
+            traj.rewards.append(float(reward))
+            if terminated or truncated:
+                ended.append(traj.episode(env_id, new, bool(terminated), bool(truncated), info))
+                self.trajs[env_id] = _Trajectory()
+                new = self.loop._reset(env_id, None)[1]
+            self.obs[env_id] = new
+        if ended:
+            _send(self.loop.conn, ("episodes", ended))
+
+    def _act(self, policy: WorkerPolicy, obs: np.ndarray,
+             noise: np.ndarray) -> tuple[np.ndarray, dict[str, np.ndarray]]:
+        return _check_policy_output(*policy.act(obs, noise), len(obs), self.space.shape)
 
 
 def _send(conn: Connection, message: tuple) -> None:
@@ -220,12 +311,13 @@ def _limit_torch_threads() -> None:
         torch.set_num_threads(1)
 
 
-def _worker_main(conn: Connection, env_fn: EnvFn, env_ids: list[int], seeds: list[int]) -> None:
+def _worker_main(conn: Connection, env_fn: EnvFn, env_ids: list[int], seeds: list[int],
+                 acting: str = "learner") -> None:
     """Entry point of a worker process; Ctrl-C is the parent's to handle."""
     signal.signal(signal.SIGINT, signal.SIG_IGN)
     _silence_stdout()
     try:
-        _WorkerLoop(conn, env_fn, env_ids, seeds).run()
+        _WorkerLoop(conn, env_fn, env_ids, seeds, acting).run()
     except _PIPE_ERRORS:
         pass  # the pool went away
 
@@ -245,15 +337,27 @@ def split_envs(n_envs: int, workers: int) -> list[list[int]]:
     return [[int(i) for i in block] for block in np.array_split(np.arange(n_envs), workers)]
 
 
-def _check_args(n_envs: int, workers: int, mode: str, start_method: str) -> None:
+def _check_args(n_envs: int, workers: int, mode: str, start_method: str, acting: str) -> None:
     if workers < 1 or n_envs < workers:
         raise KicklabError(f"need 1 <= workers <= envs, got {workers} workers for "
                            f"{n_envs} envs")
     if mode not in MODES:
         raise KicklabError(f"unknown pool mode {mode!r}; valid modes: {', '.join(MODES)}")
+    if acting not in ACTING:
+        raise KicklabError(f"unknown pool acting {acting!r}; valid: {', '.join(ACTING)}")
+    if acting == "workers" and mode == "sync":
+        raise KicklabError("the lockstep twin (mode 'sync') acts in the learner; "
+                           "acting 'workers' needs mode 'async'")
     if start_method not in mp.get_all_start_methods():
         raise KicklabError(f"unknown start method {start_method!r}; valid: "
                            f"{', '.join(mp.get_all_start_methods())}")
+
+
+def _clip_to(space: gym.Space, actions: np.ndarray) -> np.ndarray:
+    """``actions`` clipped to a Box space (other spaces: unchanged)."""
+    if isinstance(space, gym.spaces.Box):
+        return np.clip(actions, space.low, space.high).astype(space.dtype, copy=False)
+    return actions
 
 
 def _check_policy_output(actions: Any, extras: dict[str, Any], k: int,
@@ -281,10 +385,12 @@ class EnvPool:
     """
 
     def __init__(self, env_fn: EnvFn, n_envs: int, workers: int, seed: int = 0,
-                 mode: str = "async", start_method: str = "forkserver") -> None:
-        _check_args(n_envs, workers, mode, start_method)
+                 mode: str = "async", start_method: str = "forkserver",
+                 acting: str = "learner") -> None:
+        _check_args(n_envs, workers, mode, start_method, acting)
         self.env_fn, self.n_envs, self.workers = env_fn, n_envs, workers
-        self.seed, self.mode = seed, mode
+        self.seed, self.mode, self.acting = seed, mode, acting
+        self._policy: WorkerPolicy | None = None  # acting="workers": the policy running
         self.groups = split_envs(n_envs, workers)
         self.observation_space: gym.Space | None = None
         self.action_space: gym.Space | None = None
@@ -299,8 +405,8 @@ class EnvPool:
         self._restart_counts = [0] * workers
         self._waiting: dict[int, None] = {}  # env ids in WAITING_ACTION, in arrival order
         self._done: deque[Episode] = deque()
-        self._handlers = {"ready": self._on_ready,
-                          "steps": self._on_steps, "error": self._on_error}
+        self._handlers = {"ready": self._on_ready, "steps": self._on_steps,
+                          "episodes": self._on_episodes, "error": self._on_error}
         self._closed = False
         try:
             for w in range(workers):
@@ -312,33 +418,45 @@ class EnvPool:
             raise
 
     # --- public API -------------------------------------------------------------------
-    def collect(self, policy: PolicyFn, min_steps: int,
-                timeout: float | None = None) -> list[Episode]:
+    def collect(self, policy: PolicyFn | WorkerPolicy, min_steps: int,
+                timeout: float | None = None,
+                stop: Callable[[], bool] | None = None) -> list[Episode]:
         """Complete episodes, in order of completion, until they hold >= ``min_steps``
         transitions; the last one returned is the one that reached ``min_steps``.
 
         Episodes in flight (and any completed beyond the last returned) are kept for the
         next call. ``policy`` maps an observation batch (k, obs_dim) to actions (k,
         act_dim) and a dict of per-row extras; the envs get the actions clipped to the
-        action space, the episodes keep them as returned. ``TimeoutError`` if no worker
-        answers within ``timeout`` seconds (the pool stays usable); Ctrl-C closes it."""
+        action space, the episodes keep them as returned.  With ``acting="workers"`` it is
+        a ``WorkerPolicy``, sent to the workers, which pause when the call returns.
+        ``TimeoutError`` if no worker answers within ``timeout`` seconds (the pool stays
+        usable); Ctrl-C closes it.  ``stop()``, polled while waiting, ends the call early
+        with ``CollectStopped`` (episodes so far stay in the pool)."""
         if self._closed:
             raise RuntimeError("the pool is closed")
         episodes: list[Episode] = []
         total = 0
         try:
+            if self.acting == "workers":
+                self._run_workers(policy)
             while total < min_steps:
                 if self._done:
                     episodes.append(self._done.popleft())
                     total += len(episodes[-1])
                     self.episodes += 1
                     continue
-                if self._should_act():
+                if stop is not None and stop():
+                    self._done.extendleft(reversed(episodes))
+                    self.episodes -= len(episodes)
+                    raise CollectStopped
+                if self.acting == "learner" and self._should_act():
                     self._act(policy)
-                self._pump(timeout)
+                self._pump(timeout, polling=stop is not None)
         except KeyboardInterrupt:
             self.close()
             raise
+        finally:
+            self._pause_workers()
         return episodes
 
     def worker_pids(self) -> list[int]:
@@ -404,10 +522,7 @@ class EnvPool:
             self._send(w, ("act", [slots[j].env_id for j in js], sent[js]))
 
     def _clip(self, actions: np.ndarray) -> np.ndarray:
-        space = self.action_space
-        if isinstance(space, gym.spaces.Box):
-            return np.clip(actions, space.low, space.high).astype(space.dtype, copy=False)
-        return actions
+        return _clip_to(self.action_space, actions)
 
     def _send(self, w: int, message: tuple) -> None:
         try:
@@ -415,13 +530,38 @@ class EnvPool:
         except _PIPE_ERRORS:
             self._on_dead(w)
 
+    def _run_workers(self, policy: WorkerPolicy) -> None:
+        """acting="workers": every worker steps its envs with ``policy`` from now on."""
+        if not callable(getattr(policy, "act", None)):
+            raise TypeError("a pool with acting='workers' needs a WorkerPolicy "
+                            "(an object with act(obs, noise))")
+        self._policy = policy
+        for w in range(self.workers):
+            if self._ready[w]:
+                self._send(w, ("run", policy))
+
+    def _pause_workers(self) -> None:
+        """acting="workers": the workers stop stepping (their episodes in flight wait)."""
+        if self._policy is None or self._closed:
+            return
+        self._policy = None
+        for w in range(self.workers):
+            self._send(w, ("pause",))
+
     # --- receiving ----------------------------------------------------------------------
-    def _pump(self, timeout: float | None) -> None:
-        """Wait for any worker, then handle every message that is already there."""
+    def _pump(self, timeout: float | None, polling: bool = False) -> None:
+        """Wait for any worker, then handle every message that is already there.  With
+        ``polling`` the wait is at most ``POLL_S`` (the caller checks for a stop), and a
+        quiet ``POLL_S`` is not a timeout unless ``timeout`` itself ran out."""
         owing = self._owing_workers()
         if not owing:
             raise RuntimeError("pool protocol error: no worker owes a message")
-        events = self._selector.select(timeout)
+        wait = timeout
+        if polling:
+            wait = POLL_S if timeout is None else min(timeout, POLL_S)
+        events = self._selector.select(wait)
+        if not events and polling and wait != timeout:
+            return
         if not events:
             silent = ", ".join(f"worker {w} (envs {self.groups[w]})" for w in owing)
             raise TimeoutError(f"no worker answered within {timeout} s; silent: {silent}")
@@ -431,6 +571,9 @@ class EnvPool:
             events = self._selector.select(0)
 
     def _owing_workers(self) -> list[int]:
+        if self.acting == "workers":
+            return list(range(self.workers)) if self._policy is not None else \
+                [w for w in range(self.workers) if not self._ready[w]]
         owe = {slot.worker for slot in self._slots if slot.state is not EnvState.WAITING_ACTION}
         return [w for w in range(self.workers) if w in owe or not self._ready[w]]
 
@@ -456,6 +599,11 @@ class EnvPool:
         self._ready[w] = True
         if self.observation_space is None and w == 0:
             self.observation_space, self.action_space = observation_space, action_space
+        if self._policy is not None:  # a worker restarted while the others collect
+            self._send(w, ("run", self._policy))
+        if self.acting == "workers":
+            for env_id in self.groups[w]:
+                self._slots[env_id].state = EnvState.WORKER_ACTING
 
     def _on_reset(self, env_id: int, obs: np.ndarray) -> None:
         slot = self._expect(env_id, EnvState.RESETTING)
@@ -467,6 +615,14 @@ class EnvPool:
             self._on_step(*row)
         for env_id, obs in resets:
             self._on_reset(env_id, obs)
+
+    def _on_episodes(self, w: int, episodes: list[Episode]) -> None:
+        for episode in episodes:
+            if self._slots[episode.env_id].worker != w:
+                raise RuntimeError(f"pool protocol error: worker {w} sent an episode of "
+                                   f"env {episode.env_id}")
+            self.steps += len(episode)
+            self._done.append(episode)
 
     def _on_step(self, env_id: int, obs: np.ndarray, reward: float,
                  terminated: bool, truncated: bool, info: dict) -> None:
@@ -491,7 +647,8 @@ class EnvPool:
         shift = RESTART_SEED_STRIDE * self._restart_counts[w]
         seeds = [self.seed + i + shift for i in group]
         conn, child = self._ctx.Pipe(duplex=True)
-        proc = self._ctx.Process(target=_worker_main, args=(child, self.env_fn, group, seeds),
+        proc = self._ctx.Process(target=_worker_main,
+                                 args=(child, self.env_fn, group, seeds, self.acting),
                                  name=f"kicklab-pool-{w}", daemon=True)
         proc.start()
         child.close()
@@ -516,8 +673,11 @@ class EnvPool:
         self._start(w)
 
     def _drop(self, slot: _Slot) -> None:
-        """Forget the env's episode in flight (counted if it had started)."""
-        if slot.state is not EnvState.RESETTING:
+        """Forget the env's episode in flight (counted if it had started; with
+        acting="workers" the pool does not see its steps, so only the episode is counted)."""
+        if slot.state is EnvState.WORKER_ACTING:
+            self.dropped_episodes += 1
+        elif slot.state is not EnvState.RESETTING:
             self.dropped_episodes += 1
             self.dropped_steps += len(slot.traj)
         self._waiting.pop(slot.env_id, None)

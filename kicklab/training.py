@@ -10,8 +10,10 @@ SIGTERM stops after the current phase with a checkpoint and the kick saved.
 Only real, complete transitions enter a rollout; the observation normaliser
 sees only real observations; ``num_timesteps`` counts real transitions.
 The pool acts with ``Actor``, a copy of the policy refreshed after every
-update.  With ``collect_during_update`` (off by default) the next rollout is
-collected while PPO updates on the last one, so the workers do not idle
+update; with the profile's ``acting = "workers"`` the pool's workers get that
+copy (a ``PolicySnapshot``) at the start of each rollout and act themselves.
+With ``collect_during_update`` (off by default) the next rollout is collected
+while PPO updates on the last one, so the workers do not idle
 through the update; that rollout's early transitions come from the policy one
 update behind, and keep its log-probabilities, so PPO's ratio is the right
 importance weight -- but PPO's clip and ``target_kl`` are then centred on that
@@ -50,7 +52,7 @@ from kicklab.kickfile import (  # OBS_*: one normalisation for training and kick
     policy_state,
 )
 from kicklab.mlp import NumpyMLP, gaussian_log_prob
-from kicklab.pool import EnvPool, Episode
+from kicklab.pool import CollectStopped, EnvPool, Episode
 from kicklab.profiles import Profile
 from kicklab.runs import Checkpoint, RunFolder
 
@@ -180,42 +182,62 @@ class Normaliser:
         return (self.rms.mean.copy(), self.var()) if self.enabled else None
 
 
+@dataclass(frozen=True)
+class PolicySnapshot:
+    """The behaviour policy at one moment, numpy only and picklable: the normaliser, the
+    actor network and its log std.  ``act`` is what a pool with ``acting="workers"`` runs in
+    its workers; the learner-side ``Actor`` acts through it too."""
+
+    norm: Normaliser
+    mean_net: NumpyMLP
+    log_std: np.ndarray
+
+    @classmethod
+    def of(cls, model: PPO, norm: Normaliser) -> PolicySnapshot:
+        """A copy of the learner's current policy and normaliser."""
+        tensors = policy_state(model)
+        mean_net = NumpyMLP.actor(tensors, model.policy.activation_fn.__name__.lower())
+        return cls(copy.deepcopy(norm), mean_net,
+                   tensors["log_std"].numpy().astype(np.float64))
+
+    def act(self, obs: np.ndarray, noise: np.ndarray) -> tuple[np.ndarray, dict[str, np.ndarray]]:
+        """Actions mean + std * noise for the observations; keeps what PPO needs."""
+        nobs = self.norm(obs)
+        mean = self.mean_net(nobs)
+        actions = (mean + np.exp(self.log_std) * noise).astype(np.float32)
+        log_prob = gaussian_log_prob(actions, mean, self.log_std).astype(np.float32)
+        return actions, {"nobs": nobs, "log_prob": log_prob}
+
+
 class Actor:
-    """The behaviour policy the pool acts with: a numpy copy of the learner's actor network,
-    its log std and the normaliser, replaced under a lock after each update, so that
-    collection can run while PPO updates.  The noise comes from torch's RNG, which
-    checkpoints save."""
+    """The behaviour policy the pool acts with: a ``PolicySnapshot`` of the learner's,
+    replaced under a lock after each update, so that collection can run while PPO
+    updates.  Acting in the learner, the noise comes from torch's RNG, which checkpoints
+    save; a pool whose workers act gets the snapshot and draws the noise per env."""
 
     def __init__(self, model: PPO, norm: Normaliser, stop: Callable[[], bool]) -> None:
-        self.norm = copy.deepcopy(norm)
         self.stop = stop
         self.lock = threading.Lock()
-        self._load(model)
-
-    def _load(self, model: PPO) -> None:
-        tensors = policy_state(model)
-        self.mean_net = NumpyMLP.actor(tensors, model.policy.activation_fn.__name__.lower())
-        self.log_std = tensors["log_std"].numpy().astype(np.float64)
-        self.std = np.exp(self.log_std)
+        self.policy = PolicySnapshot.of(model, norm)
 
     def __call__(self, obs: np.ndarray) -> tuple[np.ndarray, dict[str, np.ndarray]]:
         """Sample actions for a batch of ready envs; keep what PPO needs for them."""
         if self.stop():
             raise Interrupted
         with self.lock:
-            nobs = self.norm(obs)
-            mean = self.mean_net(nobs)
-            noise = torch.randn(mean.shape, dtype=torch.float64).numpy()
-            actions = (mean + self.std * noise).astype(np.float32)
-            log_prob = gaussian_log_prob(actions, mean, self.log_std).astype(np.float32)
-        return actions, {"nobs": nobs, "log_prob": log_prob}
+            noise = torch.randn((len(obs), len(self.policy.log_std)), dtype=torch.float64)
+            return self.policy.act(obs, noise.numpy())
+
+    def snapshot(self) -> PolicySnapshot:
+        """The policy to send to workers that act themselves."""
+        with self.lock:
+            return self.policy
 
     def sync(self, model: PPO, norm: Normaliser) -> None:
         """Act with the learner's current weights and normaliser from now on."""
+        policy = PolicySnapshot.of(model, norm)
         with self.lock:
-            self._load(model)
-            self.norm.rms.mean = norm.rms.mean.copy()
-            self.norm.rms.var = norm.rms.var.copy()
+            self.policy = policy
 
 
 def episodes_to_buffer(model: PPO, episodes: list[Episode]) -> RolloutBuffer:
@@ -321,7 +343,9 @@ def train_run(run: RunFolder, on_update: Callable[[UpdateStats, float], None] | 
     ckpt = run.latest_checkpoint()
     pool_seed = profile.seed * 1_000_003 + (ckpt.update if ckpt else 0)
     env_fn = functools.partial(pool_env, profile.env_kwargs())
-    with EnvPool(env_fn, profile.envs, profile.workers, seed=pool_seed, mode=pool_mode) as pool, \
+    acting = profile.acting if pool_mode == "async" else "learner"
+    with EnvPool(env_fn, profile.envs, profile.workers, seed=pool_seed, mode=pool_mode,
+                 acting=acting) as pool, \
             stop_requests() as stop:
         model = build_model(profile, pool.observation_space, pool.action_space, profile.seed)
         norm = Normaliser(pool.observation_space.shape[0], profile.normalize_obs)
@@ -380,7 +404,13 @@ def _loop(run, profile, pool, model, norm, state: Checkpoint, stop, on_update, l
 def _timed_collect(pool: EnvPool, actor: Actor, min_steps: int) -> tuple[list[Episode], float]:
     """``pool.collect`` and the wall time it took."""
     t = time.monotonic()
-    episodes = pool.collect(actor, min_steps)
+    if pool.acting == "workers":
+        try:
+            episodes = pool.collect(actor.snapshot(), min_steps, stop=actor.stop)
+        except CollectStopped:
+            raise Interrupted from None
+    else:
+        episodes = pool.collect(actor, min_steps)
     return episodes, time.monotonic() - t
 
 

@@ -24,6 +24,7 @@ from kicklab.env import TASKS, with_scenario
 from kicklab.errors import KicklabError
 from kicklab.layout import ACTION_MAPS
 from kicklab.paths import data_path
+from kicklab.pool import ACTING
 from kicklab.rewards import MULTIDIR_WEIGHTS, STRAIGHT_WEIGHTS
 from kicklab.robot import ROBOTS
 from kicklab.scenario import ScenarioParams
@@ -85,6 +86,11 @@ class Profile:
     PPO's clip and target_kl are then centred on that older policy, which the current one is
     already ~target_kl away from, so an update has almost no room left (a run's reward went
     flat for 100 updates with it on, BENCHMARKS.md); it gains ~9% episodes/s."""
+    acting: str = "learner"
+    """Where the pool computes actions: ``learner`` (the learner takes whichever envs are
+    ready and samples their actions in one batched call) or ``workers`` (each worker runs a
+    numpy copy of the policy on its own envs and sends back complete episodes; the action
+    noise is then drawn per env, seeded from the run's seed and update)."""
     normalize_obs: bool = True
     """Normalise observations with running mean and variance (like SB3's VecNormalize)."""
 
@@ -293,6 +299,7 @@ _RULES: dict[str, tuple[Callable[[Any], bool], str]] = {
     "robot": _one_of(tuple(ROBOTS)),
     "task": _one_of(TASKS),
     "action_map": _one_of(ACTION_MAPS),
+    "acting": _one_of(ACTING),
     "directions": ((lambda v: -90 <= v[0] and v[1] <= 90), "must lie within -90..90 deg"),
     "distances": ((lambda v: 0 < v[0] and v[1] <= 20), "must lie within 0..20 m (lo > 0)"),
     "learning_rate": _POSITIVE,
@@ -348,7 +355,8 @@ def _toml_value(v: Any) -> str:
 RESUMABLE = ("learning_rate", "gamma", "gae_lambda", "n_steps", "nminibatches", "n_epochs",
              "clip_range", "ent_coef", "vf_coef", "max_grad_norm", "target_kl", "directions",
              "distances", "fall_weight", "fall_distance_credit", "accuracy_weight", "steps",
-             "hours", "checkpoint_minutes", "collect_during_update", "keep_kicks", "start_x")
+             "hours", "checkpoint_minutes", "collect_during_update", "keep_kicks", "start_x",
+             "acting")
 
 
 def parse_settings(items: list[str] | tuple[str, ...]) -> dict[str, Any]:

@@ -229,11 +229,18 @@ def test_killed_worker_is_restarted_and_data_stays_complete():
     assert stats["steps"] == sum(map(len, episodes)) + stats["pending_steps"] \
         + stats["dropped_steps"]
     assert all(complete(ep) for ep in episodes)
+    check_second_lives(episodes, n_envs, victims)
+
+
+def check_second_lives(episodes: list[Episode], n_envs: int, victims: list[int]) -> None:
+    """Only the victims' envs changed, and after the restart they run their reseeded
+    episodes from the first one."""
     for i, group in enumerate(by_env(episodes, n_envs)):
         cut = first_life(group, i)
         assert i in victims or cut == len(group), f"env {i} of the live worker changed"
         again = reference(i, SEED + i + RESTART_SEED_STRIDE, len(group) - cut)
         assert all(same(ep, r) for ep, r in zip(group[cut:], again)), f"env {i}"
+        assert i not in victims or len(group) > cut, f"env {i} did not run again"
 
 
 @pytest.mark.parametrize("fail_at", ["make", "reset", "step"])

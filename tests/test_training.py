@@ -91,14 +91,17 @@ def test_atomic_write_has_the_usual_file_mode(tmp_path):
     assert os.stat(tmp_path / "a.txt").st_mode == os.stat(tmp_path / "b.txt").st_mode
 
 
-@pytest.mark.parametrize("overlap", [True, False])
-def test_train_run_counts_real_transitions(tmp_path, overlap):
-    """With and without collecting during the update, steps are the rollouts' real transitions
-    and every rollout holds at least n_steps * envs of them."""
+@pytest.mark.parametrize(("overlap", "acting"),
+                         [(True, "learner"), (False, "learner"), (False, "workers")])
+def test_train_run_counts_real_transitions(tmp_path, overlap, acting):
+    """With and without collecting during the update, acting in the learner or in the workers,
+    steps are the rollouts' real transitions and every rollout holds at least n_steps * envs
+    of them."""
     from kicklab.runs import RunFolder
     from kicklab.training import train_run
 
-    p = load_profile("quick").with_overrides(steps=300, collect_during_update=overlap)
+    p = load_profile("quick").with_overrides(steps=300, collect_during_update=overlap,
+                                             acting=acting)
     run = RunFolder.create(tmp_path, "r", p, "test")
     result = train_run(run)
     rows = run.metrics()
@@ -167,3 +170,27 @@ def test_metrics_of_an_older_run_gain_the_new_columns(tmp_path):
     assert [r["update"] for r in rows] == [1, 2] and rows[0]["mean_distance"] == 1.0
     assert math.isnan(rows[0]["collect_s"]) and rows[1]["collect_s"] == 1.5
     assert rows[1]["update_s"] == 0.4
+
+
+def test_policy_snapshot_acts_like_the_learners_actor(env):
+    """The numpy snapshot a worker runs gives the learner-side Actor's actions and
+    log-probabilities for the same noise, and survives pickling unchanged."""
+    import pickle
+
+    from kicklab.training import Actor, PolicySnapshot
+
+    p = load_profile("quick")
+    model = build_model(p, env.observation_space, env.action_space, 0)
+    norm = Normaliser(env.observation_space.shape[0], True)
+    obs = np.stack([env.reset(seed=s)[0] for s in (1, 2, 3)])
+    norm.rms.update(obs)
+    actor = Actor(model, norm, lambda: False)
+    torch.manual_seed(5)
+    want, want_extras = actor(obs)
+    torch.manual_seed(5)
+    noise = torch.randn((3, env.action_space.shape[0]), dtype=torch.float64).numpy()
+    snapshot = pickle.loads(pickle.dumps(PolicySnapshot.of(model, norm)))
+    got, extras = snapshot.act(obs, noise)
+    np.testing.assert_array_equal(got, want)
+    np.testing.assert_array_equal(extras["log_prob"], want_extras["log_prob"])
+    np.testing.assert_array_equal(extras["nobs"], want_extras["nobs"])

@@ -259,10 +259,13 @@ def test_residual_run_refuses_a_trained_init(quick_run, runner):
     assert not Path("runs/rb").exists()
 
 
-def test_ctrl_c_saves_a_valid_kick(tmp_path):
-    """SIGINT to a running `kicklab train` saves a checkpoint and the kick, then exits 0."""
+@pytest.mark.parametrize("acting", ["learner", "workers"])
+def test_ctrl_c_saves_a_valid_kick(tmp_path, acting):
+    """SIGINT to a running `kicklab train` saves a checkpoint and the kick, then exits 0,
+    whether the learner or the workers compute the actions."""
     proc = subprocess.Popen([sys.executable, "-m", "kicklab.cli", *QUICK, "--name", "c",
-                             "--steps", "1000000"], cwd=tmp_path, stdout=subprocess.PIPE,
+                             "--steps", "1000000", "--set", f"acting={acting}"],
+                            cwd=tmp_path, stdout=subprocess.PIPE,
                             stderr=subprocess.PIPE, text=True)
     metrics = tmp_path / "runs" / "c" / "metrics.csv"
     deadline = time.monotonic() + 120

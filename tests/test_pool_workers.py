@@ -1,0 +1,146 @@
+"""Invariants of the pool whose workers act themselves (``acting="workers"``)."""
+
+from __future__ import annotations
+
+import os
+import signal
+
+import numpy as np
+import pytest
+
+from kicklab.errors import KicklabError
+from kicklab.pool import CollectStopped, EnvPool, EnvState, PoolWorkerError
+from tests.test_pool import (
+    SEED,
+    by_env,
+    check_second_lives,
+    complete,
+    counting_env,
+    policy,
+    reference,
+    same,
+)
+
+
+class Deterministic:
+    """The toy policy of test_pool as a WorkerPolicy: it ignores the noise."""
+
+    def act(self, obs, noise):
+        return policy(obs)
+
+
+class Noisy:
+    """The toy policy plus 0.3 x the env's own noise draw; the draw is kept as an extra."""
+
+    def act(self, obs, noise):
+        actions, extras = policy(obs)
+        return actions + 0.3 * noise, {**extras, "noise": noise}
+
+
+class Failing:
+    """A policy that raises once an episode reaches its second step."""
+
+    def act(self, obs, noise):
+        if np.any(obs[:, 1] >= 1):
+            raise ValueError("boom in the policy")
+        return policy(obs)
+
+
+def collect_until(pool: EnvPool, pol, n_envs: int, each: int) -> list:
+    """Collect calls until every env has ``each`` episodes."""
+    episodes = []
+    for _ in range(100):
+        episodes += pool.collect(pol, 25, timeout=30)
+        if min(map(len, by_env(episodes, n_envs))) >= each:
+            break
+    return episodes
+
+
+def test_workers_acting_matches_sequential_runs():
+    """Acting in the workers gives every env the episodes it has run alone, across
+    collect calls that cut episodes in flight."""
+    n_envs = 5
+    with EnvPool(counting_env, n_envs, 2, seed=SEED, acting="workers") as pool:
+        got = [ep for n in (7, 1, 40, 25) for ep in pool.collect(Deterministic(), n, timeout=30)]
+        got = by_env(got + collect_until(pool, Deterministic(), n_envs, 2), n_envs)
+    for i in range(n_envs):
+        ref = reference(i, SEED + i, len(got[i]))
+        assert len(got[i]) >= 2 and all(same(ep, r) for ep, r in zip(got[i], ref)), f"env {i}"
+        assert all(complete(ep) for ep in got[i])
+
+
+def test_noise_belongs_to_each_env_not_to_its_worker():
+    """With a noisy policy an env's episodes are the same whether its envs are spread over
+    one worker or three: each env draws its noise from its own generator."""
+    n_envs = 4
+    runs = []
+    for workers in (1, 3):
+        with EnvPool(counting_env, n_envs, workers, seed=SEED, acting="workers") as pool:
+            runs.append(by_env(collect_until(pool, Noisy(), n_envs, 3), n_envs))
+    for i in range(n_envs):
+        k = min(len(runs[0][i]), len(runs[1][i]))
+        assert k >= 3 and all(same(a, b) for a, b in zip(runs[0][i][:k], runs[1][i][:k]))
+        noise = np.concatenate([ep.extras["noise"] for ep in runs[0][i]])
+        other = runs[0][(i + 1) % n_envs][0].extras["noise"][0]
+        assert noise.std() > 0.5 and not np.allclose(noise[0], other)
+
+
+def test_killed_acting_worker_is_restarted_and_training_goes_on():
+    """kill -9 of a worker that acts: it restarts with fresh seeds and acts again, its
+    episodes in flight are dropped and counted, and every episode returned is complete."""
+    n_envs = 4
+    with EnvPool(counting_env, n_envs, 2, seed=SEED, acting="workers") as pool:
+        victims, first_pid = pool.groups[1], pool.worker_pids()[1]
+        before = collect_until(pool, Deterministic(), n_envs, 1)
+        os.kill(first_pid, signal.SIGKILL)
+        after = collect_until(pool, Deterministic(), n_envs, 4)
+        stats, pid = pool.stats(), pool.worker_pids()[1]
+    assert pid != first_pid and stats["restarts"] == 1
+    assert stats["dropped_episodes"] == len(victims)
+    episodes = before + after
+    assert all(complete(ep) for ep in episodes)
+    check_second_lives(episodes, n_envs, victims)
+
+
+def test_policy_error_reraised_with_worker_and_traceback():
+    """A WorkerPolicy raising in a worker re-raises in the parent naming the worker."""
+    pool = EnvPool(counting_env, 3, 2, seed=SEED, acting="workers")
+    with pytest.raises(PoolWorkerError) as caught:
+        pool.collect(Failing(), 100, timeout=30)
+    message = str(caught.value)
+    assert "pool worker" in message and "ValueError: boom in the policy" in message
+    pool.close()
+
+
+def test_stop_ends_collect_and_keeps_its_episodes():
+    """stop() ends collect with CollectStopped; the episodes it had are returned by the next
+    call, in order, and the envs still match their sequential runs."""
+    calls = [0]
+
+    def stop_after_a_while():
+        calls[0] += 1
+        return calls[0] > 30
+
+    with EnvPool(counting_env, 3, 2, seed=SEED, acting="workers") as pool:
+        with pytest.raises(CollectStopped):
+            pool.collect(Deterministic(), 10 ** 6, timeout=30, stop=stop_after_a_while)
+        held = pool.stats()["pending_steps"]
+        got = pool.collect(Deterministic(), held, timeout=30)
+        assert sum(map(len, got)) >= held > 0
+        got += collect_until(pool, Deterministic(), 3, 2)
+    for i, group in enumerate(by_env(got, 3)):
+        assert all(same(ep, r) for ep, r in zip(group, reference(i, SEED + i, len(group))))
+
+
+def test_acting_arguments_are_checked():
+    """An unknown acting, workers acting with the lockstep twin, and a plain function given
+    to a pool whose workers act are refused."""
+    with pytest.raises(KicklabError, match="acting"):
+        EnvPool(counting_env, 2, 1, acting="teleport")
+    with pytest.raises(KicklabError, match="sync"):
+        EnvPool(counting_env, 2, 1, mode="sync", acting="workers")
+    with EnvPool(counting_env, 2, 2, seed=SEED, acting="workers") as pool:
+        with pytest.raises(TypeError, match="WorkerPolicy"):
+            pool.collect(policy, 5)
+        assert all(s is EnvState.WORKER_ACTING for s in pool.states())
+        assert all(complete(ep) for ep in pool.collect(Deterministic(), 5, timeout=30))
