@@ -17,7 +17,10 @@ own, and send only complete episodes back.  The learner then takes no CPU from t
 while they collect and wakes once per finished episode instead of once per batch step (on
 a 2-core machine the learner's share was most of the gap to the ideal rate, BENCHMARKS.md).
 Each env draws its action noise from its own generator, seeded like its first reset, so an
-env's episodes do not depend on how envs are spread over the workers.
+env's episodes do not depend on how envs are spread over the workers.  ``noise_hold`` h
+holds a share h of the noise variance for a whole episode (sqrt(h) x one draw per episode
++ sqrt(1 - h) x a fresh draw per step: still one standard normal per step, correlated h
+between the steps of an episode), which explores like an offset held for the kick.
 
 Protocol (tuples over one duplex pipe per worker)::
 
@@ -45,6 +48,7 @@ from __future__ import annotations
 
 import contextlib
 import enum
+import math
 import multiprocessing as mp
 import os
 import pickle
@@ -176,10 +180,11 @@ class _WorkerLoop:
     stay in one batch (the learner computes their actions in one call)."""
 
     def __init__(self, conn: Connection, env_fn: EnvFn, env_ids: list[int],
-                 seeds: list[int], acting: str = "learner") -> None:
+                 seeds: list[int], acting: str = "learner", noise_hold: float = 0.0) -> None:
         self.conn, self.env_fn = conn, env_fn
         self.envs: dict[int, gym.Env] = {}
         self.env_ids, self.seeds, self.acting = env_ids, seeds, acting
+        self.noise_hold = noise_hold
         self.handlers = {"act": self._act, "run": self._run, "pause": self._pause,
                          "close": self._close}
         self.running = True
@@ -250,6 +255,7 @@ class _LocalActing:
         self.noise = {env_id: np.random.default_rng([seed, NOISE_KEY])
                       for env_id, seed in zip(loop.env_ids, loop.seeds)}
         self.space = loop.envs[loop.env_ids[0]].action_space
+        self.held: dict[int, np.ndarray] = {}
         self.selector = selectors.DefaultSelector()
         self.selector.register(loop.conn, selectors.EVENT_READ)
 
@@ -261,7 +267,7 @@ class _LocalActing:
         """One action for every env; the episodes that ended go to the pool in one message."""
         ids = self.loop.env_ids
         obs = np.stack([self.obs[i] for i in ids]).astype(np.float32, copy=False)
-        noise = np.stack([self.noise[i].standard_normal(self.space.shape) for i in ids])
+        noise = np.stack([self._draw(i) for i in ids])
         actions, extras = _guarded(ids[0], self._act, policy, obs, noise)
         sent = _clip_to(self.space, actions)
         ended = []
@@ -280,6 +286,17 @@ class _LocalActing:
             self.obs[env_id] = new
         if ended:
             _send(self.loop.conn, ("episodes", ended))
+
+    def _draw(self, env_id: int) -> np.ndarray:
+        """Env ``env_id``'s standard-normal draw for its next step: with ``noise_hold`` h,
+        sqrt(h) x a draw held for the whole episode + sqrt(1 - h) x a fresh one."""
+        rng, hold = self.noise[env_id], self.loop.noise_hold
+        if hold == 0.0:
+            return rng.standard_normal(self.space.shape)
+        if not self.trajs[env_id]:
+            self.held[env_id] = rng.standard_normal(self.space.shape)
+        fresh = rng.standard_normal(self.space.shape)
+        return math.sqrt(hold) * self.held[env_id] + math.sqrt(1.0 - hold) * fresh
 
     def _act(self, policy: WorkerPolicy, obs: np.ndarray,
              noise: np.ndarray) -> tuple[np.ndarray, dict[str, np.ndarray]]:
@@ -312,12 +329,12 @@ def _limit_torch_threads() -> None:
 
 
 def _worker_main(conn: Connection, env_fn: EnvFn, env_ids: list[int], seeds: list[int],
-                 acting: str = "learner") -> None:
+                 acting: str = "learner", noise_hold: float = 0.0) -> None:
     """Entry point of a worker process; Ctrl-C is the parent's to handle."""
     signal.signal(signal.SIGINT, signal.SIG_IGN)
     _silence_stdout()
     try:
-        _WorkerLoop(conn, env_fn, env_ids, seeds, acting).run()
+        _WorkerLoop(conn, env_fn, env_ids, seeds, acting, noise_hold).run()
     except _PIPE_ERRORS:
         pass  # the pool went away
 
@@ -337,7 +354,8 @@ def split_envs(n_envs: int, workers: int) -> list[list[int]]:
     return [[int(i) for i in block] for block in np.array_split(np.arange(n_envs), workers)]
 
 
-def _check_args(n_envs: int, workers: int, mode: str, start_method: str, acting: str) -> None:
+def _check_args(n_envs: int, workers: int, mode: str, start_method: str, acting: str,
+                noise_hold: float) -> None:
     if workers < 1 or n_envs < workers:
         raise KicklabError(f"need 1 <= workers <= envs, got {workers} workers for "
                            f"{n_envs} envs")
@@ -348,6 +366,10 @@ def _check_args(n_envs: int, workers: int, mode: str, start_method: str, acting:
     if acting == "workers" and mode == "sync":
         raise KicklabError("the lockstep twin (mode 'sync') acts in the learner; "
                            "acting 'workers' needs mode 'async'")
+    if not 0.0 <= noise_hold <= 1.0:
+        raise KicklabError(f"noise_hold must be in [0, 1], got {noise_hold:g}")
+    if noise_hold and acting != "workers":
+        raise KicklabError("noise_hold needs acting 'workers' (the workers draw the noise)")
     if start_method not in mp.get_all_start_methods():
         raise KicklabError(f"unknown start method {start_method!r}; valid: "
                            f"{', '.join(mp.get_all_start_methods())}")
@@ -386,10 +408,10 @@ class EnvPool:
 
     def __init__(self, env_fn: EnvFn, n_envs: int, workers: int, seed: int = 0,
                  mode: str = "async", start_method: str = "forkserver",
-                 acting: str = "learner") -> None:
-        _check_args(n_envs, workers, mode, start_method, acting)
+                 acting: str = "learner", noise_hold: float = 0.0) -> None:
+        _check_args(n_envs, workers, mode, start_method, acting, noise_hold)
         self.env_fn, self.n_envs, self.workers = env_fn, n_envs, workers
-        self.seed, self.mode, self.acting = seed, mode, acting
+        self.seed, self.mode, self.acting, self.noise_hold = seed, mode, acting, noise_hold
         self._policy: WorkerPolicy | None = None  # acting="workers": the policy running
         self.groups = split_envs(n_envs, workers)
         self.observation_space: gym.Space | None = None
@@ -648,7 +670,8 @@ class EnvPool:
         seeds = [self.seed + i + shift for i in group]
         conn, child = self._ctx.Pipe(duplex=True)
         proc = self._ctx.Process(target=_worker_main,
-                                 args=(child, self.env_fn, group, seeds, self.acting),
+                                 args=(child, self.env_fn, group, seeds, self.acting,
+                                       self.noise_hold),
                                  name=f"kicklab-pool-{w}", daemon=True)
         proc.start()
         child.close()

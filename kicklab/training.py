@@ -329,6 +329,15 @@ class Budget:
         return max(0.0, (self.steps - steps) / rate) if rate > 0 else math.inf
 
 
+def open_pool(profile: Profile, seed: int, mode: str = "async") -> EnvPool:
+    """The profile's env pool; the lockstep twin ("sync") always acts in the learner."""
+    env_fn = functools.partial(pool_env, profile.env_kwargs())
+    if mode == "sync":
+        return EnvPool(env_fn, profile.envs, profile.workers, seed=seed, mode=mode)
+    return EnvPool(env_fn, profile.envs, profile.workers, seed=seed, mode=mode,
+                   acting=profile.acting, noise_hold=profile.noise_hold)
+
+
 def train_run(run: RunFolder, on_update: Callable[[UpdateStats, float], None] | None = None,
               log: logging.Logger | None = None, pool_mode: str = "async") -> TrainResult:
     """Train (or resume) the run in ``run``; returns when the budget is spent or on a stop.
@@ -342,11 +351,7 @@ def train_run(run: RunFolder, on_update: Callable[[UpdateStats, float], None] | 
     torch.set_num_threads(LEARNER_THREADS)
     ckpt = run.latest_checkpoint()
     pool_seed = profile.seed * 1_000_003 + (ckpt.update if ckpt else 0)
-    env_fn = functools.partial(pool_env, profile.env_kwargs())
-    acting = profile.acting if pool_mode == "async" else "learner"
-    with EnvPool(env_fn, profile.envs, profile.workers, seed=pool_seed, mode=pool_mode,
-                 acting=acting) as pool, \
-            stop_requests() as stop:
+    with open_pool(profile, pool_seed, pool_mode) as pool, stop_requests() as stop:
         model = build_model(profile, pool.observation_space, pool.action_space, profile.seed)
         norm = Normaliser(pool.observation_space.shape[0], profile.normalize_obs)
         state = run.start_state(model, norm, ckpt, log)

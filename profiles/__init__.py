@@ -91,6 +91,12 @@ class Profile:
     ready and samples their actions in one batched call) or ``workers`` (each worker runs a
     numpy copy of the policy on its own envs and sends back complete episodes; the action
     noise is then drawn per env, seeded from the run's seed and update)."""
+    noise_hold: float = 0.0
+    """Share of the policy's exploration noise variance held for a whole episode (needs
+    ``acting = "workers"``): 0 = a fresh draw every step (PPO's usual), 1 = one draw per
+    episode.  Per-step noise of std 0.02 scrambles a kick's direction by ~20 deg while the
+    same noise held for the kick moves it ~3.5 deg (BENCHMARKS.md, stop 20), so held noise
+    explores the direction smoothly."""
     normalize_obs: bool = True
     """Normalise observations with running mean and variance (like SB3's VecNormalize)."""
 
@@ -300,6 +306,7 @@ _RULES: dict[str, tuple[Callable[[Any], bool], str]] = {
     "task": _one_of(TASKS),
     "action_map": _one_of(ACTION_MAPS),
     "acting": _one_of(ACTING),
+    "noise_hold": ((lambda v: 0 <= v <= 1), "must be in [0, 1]"),
     "directions": ((lambda v: -90 <= v[0] and v[1] <= 90), "must lie within -90..90 deg"),
     "distances": ((lambda v: 0 < v[0] and v[1] <= 20), "must lie within 0..20 m (lo > 0)"),
     "learning_rate": _POSITIVE,
@@ -328,6 +335,8 @@ def _check_together(p: Profile) -> None:
     if p.residual and not p.init:
         raise KicklabError("residual needs an init kick (--init, a keyframe or reach kick) "
                            "to add the policy's action to")
+    if p.noise_hold and p.acting != "workers":
+        raise KicklabError("noise_hold needs acting = \"workers\" (the workers draw the noise)")
     if p.rollout_steps % p.nminibatches:
         raise KicklabError(f"nminibatches must divide n_steps * envs ({p.rollout_steps}), "
                            f"got {p.nminibatches}")
@@ -356,7 +365,7 @@ RESUMABLE = ("learning_rate", "gamma", "gae_lambda", "n_steps", "nminibatches", 
              "clip_range", "ent_coef", "vf_coef", "max_grad_norm", "target_kl", "directions",
              "distances", "fall_weight", "fall_distance_credit", "accuracy_weight", "steps",
              "hours", "checkpoint_minutes", "collect_during_update", "keep_kicks", "start_x",
-             "acting")
+             "acting", "noise_hold")
 
 
 def parse_settings(items: list[str] | tuple[str, ...]) -> dict[str, Any]:

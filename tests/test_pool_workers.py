@@ -144,3 +144,34 @@ def test_acting_arguments_are_checked():
             pool.collect(policy, 5)
         assert all(s is EnvState.WORKER_ACTING for s in pool.states())
         assert all(complete(ep) for ep in pool.collect(Deterministic(), 5, timeout=30))
+
+
+def noise_draws(hold: float) -> list[np.ndarray]:
+    """Per episode, the (T, 2) standard-normal draws the workers gave a noisy policy."""
+    with EnvPool(counting_env, 4, 2, seed=SEED, acting="workers", noise_hold=hold) as pool:
+        episodes = collect_until(pool, Noisy(), 4, 40)
+    return [ep.extras["noise"] for ep in episodes if len(ep) >= 2]
+
+
+@pytest.mark.parametrize("hold", [0.0, 0.5, 1.0])
+def test_held_noise_is_correlated_within_episodes_only(hold):
+    """With noise_hold h each step still draws a standard normal, two steps of one episode
+    are correlated h, and steps of different episodes are not correlated."""
+    draws = noise_draws(hold)
+    steps = np.concatenate(draws)
+    within = np.array([[d[0], d[1]] for d in draws])  # first two steps of each episode
+    across = np.array([[a[0], b[0]] for a, b in zip(draws, draws[1:])])
+    r_within = np.corrcoef(within[:, 0].ravel(), within[:, 1].ravel())[0, 1]
+    r_across = np.corrcoef(across[:, 0].ravel(), across[:, 1].ravel())[0, 1]
+    assert abs(steps.std() - 1.0) < 0.1 and abs(steps.mean()) < 0.1
+    assert abs(r_within - hold) < 0.15 and abs(r_across) < 0.15
+    if hold == 1.0:
+        assert all(np.allclose(d, d[0]) for d in draws)
+
+
+def test_noise_hold_needs_workers_acting():
+    """noise_hold outside [0, 1], or with the learner acting, is refused."""
+    with pytest.raises(KicklabError, match="noise_hold"):
+        EnvPool(counting_env, 2, 1, noise_hold=0.5)
+    with pytest.raises(KicklabError, match="noise_hold"):
+        EnvPool(counting_env, 2, 1, acting="workers", noise_hold=1.5)

@@ -189,6 +189,9 @@ def test_more_workers_than_envs(tmp_path):
     ("start_x = [-0.2, -0.28]\n", "start_x must be [lo, hi]"),
     ("start_x = [-0.28, 0.1]\n", "start_x must lie within"),
     ("clone_episodes = 1\n", "clone_episodes must be >= 2"),
+    ('acting = "gpu"\n', "acting must be one of learner, workers"),
+    ("noise_hold = 0.5\n", "noise_hold needs acting"),
+    ('acting = "workers"\nnoise_hold = -0.1\n', "noise_hold must be in [0, 1]"),
 ])
 def test_nonsense_value_names_key_and_file(tmp_path, text, key):
     """Each nonsense value is one error line naming the key and the file."""
