@@ -1,6 +1,7 @@
 """Table III of the paper on this machine: PPO training throughput per env-pool kind.
 
     python benchmarks/pool.py [--minutes 3] [--envs 2 4 8] [--workers 2] [--profile straight]
+                              [--pools async workers sync subproc] [--rounds 1]
 
 For each env count, trains the profile's PPO for the same wall time with
 1. kicklab's async pool (``EnvPool(mode="async")``, ``workers`` processes), the learner
@@ -183,6 +184,9 @@ def main() -> None:
                     "network; a keyframe kick's cloning would take part of the wall time)")
     ap.add_argument("--pools", nargs="+", default=["async", "workers", "sync", "subproc"],
                     choices=["async", "workers", "sync", "subproc"])
+    ap.add_argument("--rounds", type=int, default=1,
+                    help="repeat every row this many times, interleaved, and print the mean "
+                    "ratios (the machine's speed drifts within minutes)")
     args = ap.parse_args()
     base = load_profile(args.profile).with_overrides(workers=args.workers, n_steps=args.n_steps,
                                                      init=args.init)
@@ -194,22 +198,42 @@ def main() -> None:
           "| collecting: episodes/s | of ideal | PPO updates | last mean reward |")
     print("|---|---|---|---|---|---|---|---|---|---|")
     ideal = ideal_rate(base, args.workers, args.ideal_seconds)
-    for n in args.envs:
-        p = base.with_overrides(envs=n)
-        variants = {"async": ("kicklab async", lambda p=p: run_pool(p, "async", args.minutes)),
-                    "workers": ("kicklab async, workers act",
-                                lambda p=p: run_pool(p, "async", args.minutes, "workers")),
-                    "sync": ("kicklab sync", lambda p=p: run_pool(p, "sync", args.minutes)),
-                    "subproc": ("SB3 SubprocVecEnv", lambda p=p: run_subproc(p, args.minutes))}
-        for label, fn in (variants[k] for k in args.pools):
-            r = fn()
-            after = ideal_rate(base, args.workers, args.ideal_seconds)
-            both = (ideal + after) / 2
-            rate, busy = r.episodes / max(r.wall_s, 1e-9), r.episodes / max(r.collect_s, 1e-9)
-            print(f"| {n} | {label} | {r.episodes} | {rate:.1f} | {ideal:.1f}, {after:.1f} "
-                  f"| {rate / both:.2f} | {busy:.1f} | {busy / both:.2f} | {r.updates} "
-                  f"| {r.reward:.3f} |", flush=True)
-            ideal = after
+    ratios: dict[tuple[int, str], list[tuple[float, float]]] = {}
+    for _ in range(args.rounds):
+        for n in args.envs:
+            for label, fn in _variants(base.with_overrides(envs=n), args.minutes, args.pools):
+                r = fn()
+                after = ideal_rate(base, args.workers, args.ideal_seconds)
+                both = (ideal + after) / 2
+                rate = r.episodes / max(r.wall_s, 1e-9)
+                busy = r.episodes / max(r.collect_s, 1e-9)
+                print(f"| {n} | {label} | {r.episodes} | {rate:.1f} | {ideal:.1f}, {after:.1f} "
+                      f"| {rate / both:.2f} | {busy:.1f} | {busy / both:.2f} | {r.updates} "
+                      f"| {r.reward:.3f} |", flush=True)
+                ratios.setdefault((n, label), []).append((rate / both, busy / both))
+                ideal = after
+    if args.rounds > 1:
+        _print_summary(ratios)
+
+
+def _variants(p: Profile, minutes: float, pools: list[str]) -> list[tuple[str, object]]:
+    """(label, run) of each requested pool kind, for the profile ``p``."""
+    variants = {"async": ("kicklab async", lambda: run_pool(p, "async", minutes)),
+                "workers": ("kicklab async, workers act",
+                            lambda: run_pool(p, "async", minutes, "workers")),
+                "sync": ("kicklab sync", lambda: run_pool(p, "sync", minutes)),
+                "subproc": ("SB3 SubprocVecEnv", lambda: run_subproc(p, minutes))}
+    return [variants[k] for k in pools]
+
+
+def _print_summary(ratios: dict[tuple[int, str], list[tuple[float, float]]]) -> None:
+    """Per env count and pool, the mean and spread of its rows' ratios over the rounds."""
+    print("\n| envs | pool | rounds | of ideal: mean (min-max) | collecting: mean (min-max) |")
+    print("|---|---|---|---|---|")
+    for (n, label), rows in ratios.items():
+        whole, busy = np.array(rows).T
+        print(f"| {n} | {label} | {len(rows)} | {whole.mean():.2f} ({whole.min():.2f}-"
+              f"{whole.max():.2f}) | {busy.mean():.2f} ({busy.min():.2f}-{busy.max():.2f}) |")
 
 
 if __name__ == "__main__":

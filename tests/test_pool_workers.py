@@ -16,6 +16,8 @@ from tests.test_pool import (
     check_second_lives,
     complete,
     counting_env,
+    first_episodes,
+    kick_env,
     policy,
     reference,
     same,
@@ -175,3 +177,27 @@ def test_noise_hold_needs_workers_acting():
         EnvPool(counting_env, 2, 1, noise_hold=0.5)
     with pytest.raises(KicklabError, match="noise_hold"):
         EnvPool(counting_env, 2, 1, acting="workers", noise_hold=1.5)
+
+
+class Zero:
+    """The zero action on the real kick env (28 joints), as a WorkerPolicy."""
+
+    def act(self, obs, noise):
+        return np.zeros((len(obs), 28), np.float32), {}
+
+
+def test_real_kick_env_same_first_episodes_as_the_learner_acting():
+    """On the real kick env each env's first episode is the same whether the learner or the
+    workers compute the (zero) actions."""
+    found: dict[int, object] = {}
+    with EnvPool(kick_env, 2, 2, seed=SEED, acting="workers") as pool:
+        while len(found) < 2:
+            for ep in pool.collect(Zero(), 1, timeout=60):
+                found.setdefault(ep.env_id, ep)
+    want = first_episodes("async")
+    for i in range(2):
+        got, ref = found[i], want[i]
+        assert got.terminated and np.array_equal(got.obs, ref.obs)
+        assert np.array_equal(got.rewards, ref.rewards)
+        assert np.array_equal(got.final_obs, ref.final_obs)
+        assert got.info["distance"] == ref.info["distance"]
