@@ -12,9 +12,13 @@ For each env count, trains the profile's PPO for the same wall time with
 4. SB3's ``SubprocVecEnv`` (one process per env) with ``PPO.learn``,
 and prints episodes completed, PPO updates done and the mean reward of the
 last update.  The ideal rate is the sum of the workers' single-env episode
-rates, measured first with ``workers`` processes each stepping one env with
-random actions near the start pose; the async pool's ratio to it is its
-efficiency.  Rollouts hold ``n_steps * envs`` transitions in every variant.
+rates, measured with ``workers`` processes each stepping one env in a plain loop
+with the policy the variants start from (the fresh network with the profile's
+``init_std``, or the ``--init`` kick), so that its kicks fall and end as often as
+the variants' do; the async pool's ratio to it is its efficiency.  (Until stop 21
+the ideal loop acted with noise of std 0.05 around the start pose: 3x the falls of
+std 0.02, and ~7% more episodes per second.)  Rollouts hold ``n_steps * envs``
+transitions in every variant.
 ``--init KICK`` starts every variant from a trained kick file's weights (and normaliser),
 as resumed training runs do: there PPO's ``target_kl`` ends most updates after a few
 minibatches, where a fresh network runs all its epochs.
@@ -46,7 +50,14 @@ from kicklab.errors import KicklabError
 from kicklab.kickfile import load_policy_state
 from kicklab.profiles import Profile, load_profile
 from kicklab.runs import RunFolder, check_init, kick_ref, load_obs_stats
-from kicklab.training import pool_env, ppo_kwargs, train_run
+from kicklab.training import (
+    Normaliser,
+    PolicySnapshot,
+    build_model,
+    pool_env,
+    ppo_kwargs,
+    train_run,
+)
 
 
 def ideal_action(rng: np.random.Generator, space) -> np.ndarray:
@@ -54,15 +65,32 @@ def ideal_action(rng: np.random.Generator, space) -> np.ndarray:
     return rng.normal(0, 0.05, space.shape).clip(-1, 1)
 
 
-def _single_env_rate(args: tuple[dict, float, int]) -> float:
-    env_kwargs, seconds, seed = args
-    env = make_env(**env_kwargs)
+def start_policy(profile: Profile, env) -> PolicySnapshot:
+    """The policy every variant starts from: the profile's fresh network (seeded like the
+    runs) or its ``--init`` kick, with its normaliser."""
+    model = build_model(profile, env.observation_space, env.action_space, profile.seed)
+    norm = Normaliser(env.observation_space.shape[0], profile.normalize_obs)
+    if profile.init:
+        tensors, meta = check_init(profile)
+        load_policy_state(model, tensors, meta)
+        load_obs_stats(norm.rms, tensors)
+    return PolicySnapshot.of(model, norm)
+
+
+def _single_env_rate(args: tuple[Profile, float, int]) -> float:
+    """Episodes per second of one env stepped in a plain loop by the start policy (the
+    variants' own actions, so the same share of kicks fall and end early)."""
+    profile, seconds, seed = args
+    env = make_env(**profile.env_kwargs())
+    policy = start_policy(profile, env)
     rng = np.random.default_rng(seed)
-    env.reset(seed=seed)
+    obs, _ = env.reset(seed=seed)
     n, t0 = 0, time.perf_counter()
     while time.perf_counter() - t0 < seconds:
-        if env.step(ideal_action(rng, env.action_space))[2]:
-            env.reset()
+        action = policy.act(obs[None], rng.standard_normal((1, *env.action_space.shape)))[0]
+        obs, _, terminated, truncated, _ = env.step(action[0].clip(-1, 1))
+        if terminated or truncated:
+            obs, _ = env.reset()
             n += 1
     env.close()
     return n / (time.perf_counter() - t0)
@@ -70,7 +98,7 @@ def _single_env_rate(args: tuple[dict, float, int]) -> float:
 
 def ideal_rate(profile: Profile, workers: int, seconds: float) -> float:
     """Sum of the episode rates of ``workers`` processes stepping one env each, side by side."""
-    jobs = [(profile.env_kwargs(), seconds, i) for i in range(workers)]
+    jobs = [(profile, seconds, i) for i in range(workers)]
     with mp.get_context("forkserver").Pool(workers) as pool:
         return float(sum(pool.map(_single_env_rate, jobs)))
 
