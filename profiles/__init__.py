@@ -360,7 +360,7 @@ def _toml_value(v: Any) -> str:
 
 
 #: fields ``--set`` may change when a run is resumed: the reward and the optimiser's steps; the
-#: rest (robot, task, network, action map, normaliser, init, seed, pool) are the run's own
+#: rest (robot, task, network, action map, normaliser, init, seed, pool size) are the run's own
 RESUMABLE = ("learning_rate", "gamma", "gae_lambda", "n_steps", "nminibatches", "n_epochs",
              "clip_range", "ent_coef", "vf_coef", "max_grad_norm", "target_kl", "directions",
              "distances", "fall_weight", "fall_distance_credit", "accuracy_weight", "steps",
