@@ -55,6 +55,7 @@ import pickle
 import selectors
 import signal
 import sys
+import time
 import traceback
 from collections import deque
 from collections.abc import Callable
@@ -413,6 +414,7 @@ class EnvPool:
         self.env_fn, self.n_envs, self.workers = env_fn, n_envs, workers
         self.seed, self.mode, self.acting, self.noise_hold = seed, mode, acting, noise_hold
         self._policy: WorkerPolicy | None = None  # acting="workers": the policy running
+        self._quiet_since = 0.0  # when a worker last answered (for ``collect``'s timeout)
         self.groups = split_envs(n_envs, workers)
         self.observation_space: gym.Space | None = None
         self.action_space: gym.Space | None = None
@@ -458,6 +460,7 @@ class EnvPool:
             raise RuntimeError("the pool is closed")
         episodes: list[Episode] = []
         total = 0
+        self._quiet_since = time.monotonic()
         try:
             if self.acting == "workers":
                 self._run_workers(policy)
@@ -580,9 +583,11 @@ class EnvPool:
             raise RuntimeError("pool protocol error: no worker owes a message")
         wait = timeout
         if polling:
-            wait = POLL_S if timeout is None else min(timeout, POLL_S)
+            quiet = time.monotonic() - self._quiet_since
+            wait = POLL_S if timeout is None else max(0.0, min(timeout - quiet, POLL_S))
         events = self._selector.select(wait)
-        if not events and polling and wait != timeout:
+        if not events and polling and (
+                timeout is None or time.monotonic() - self._quiet_since < timeout):
             return
         if not events:
             silent = ", ".join(f"worker {w} (envs {self.groups[w]})" for w in owing)
@@ -591,6 +596,7 @@ class EnvPool:
             for key, _ in events:
                 self._receive(key.data, key.fileobj)
             events = self._selector.select(0)
+        self._quiet_since = time.monotonic()
 
     def _owing_workers(self) -> list[int]:
         if self.acting == "workers":
@@ -697,10 +703,8 @@ class EnvPool:
 
     def _drop(self, slot: _Slot) -> None:
         """Forget the env's episode in flight (counted if it had started; with
-        acting="workers" the pool does not see its steps, so only the episode is counted)."""
-        if slot.state is EnvState.WORKER_ACTING:
-            self.dropped_episodes += 1
-        elif slot.state is not EnvState.RESETTING:
+        acting="workers" the pool holds none of its steps, so only the episode counts)."""
+        if slot.state is not EnvState.RESETTING:
             self.dropped_episodes += 1
             self.dropped_steps += len(slot.traj)
         self._waiting.pop(slot.env_id, None)

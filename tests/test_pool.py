@@ -300,11 +300,13 @@ def slow_env(env_id: int) -> CountingEnv:
     return CountingEnv(env_id, delay=0.6)
 
 
-def test_timeout_names_silent_workers():
-    """No answer within the timeout raises TimeoutError naming the silent workers."""
+@pytest.mark.parametrize("stop", [None, lambda: False])
+def test_timeout_names_silent_workers(stop):
+    """No answer within the timeout raises TimeoutError naming the silent workers, also
+    when collect polls a stop() more often than the timeout."""
     with EnvPool(slow_env, 3, 2, seed=SEED) as pool:
         with pytest.raises(TimeoutError, match=r"worker 0 \(envs \[0, 1\]\), worker 1"):
-            pool.collect(policy, 1000, timeout=0.2)
+            pool.collect(policy, 1000, timeout=0.45, stop=stop)
 
 
 def kick_env(env_id: int) -> gym.Env:
