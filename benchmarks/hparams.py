@@ -1,6 +1,6 @@
 """A short hyperparameter check against the paper's findings (section V-A), side by side.
 
-    python -m benchmarks.hparams [--minutes 12] [--configs base lr3e-4 net16 nsteps2048]
+    python -m benchmarks.hparams [--minutes 12] [--configs base lr3e-4 net16 nsteps2048 overlap]
         [--episodes 200] [--runs-dir /tmp/kicklab-hparams] [--seed 1]
 
 Each configuration is the ``straight`` profile with a few values changed through
@@ -8,9 +8,11 @@ Each configuration is the ``straight`` profile with a few values changed through
 other for the same wall time from the same start (the profile's behaviour cloning of
 ``keyframe``, seed ``--seed``).  Then, per run: the training reward, distance and falls
 per 100 in thirds of the time (the mean over the updates of each third, from
-``metrics.csv``), the updates and transitions done, and the final kick on ``--episodes``
-held-out kicks (the policy's mean action, seeds 900,000,000+).  The paper found learning
-rate 3e-4 better than 3e-5 and 64 hidden units better than 16 (V-A1, V-A3).
+``metrics.csv``), the updates and transitions done, the final kick on ``--episodes``
+held-out kicks (the policy's mean action, seeds 900,000,000+), and the mean KL each update
+moved the policy (SB3's ``approx_kl``) and its rollout's behaviour-to-current KL.  The
+paper found learning rate 3e-4 better than 3e-5 and 64 hidden units better than 16
+(V-A1, V-A3).
 """
 
 from __future__ import annotations
@@ -31,6 +33,8 @@ CONFIGS = {
     "lr3e-4": ["learning_rate=3e-4"],
     "net16": ["net_arch=[16, 16]"],
     "nsteps2048": ["n_steps=2048"],
+    # not a paper hyperparameter: the next rollout collected during PPO's update (decoupled)
+    "overlap": ["collect_during_update=true"],
 }
 
 
@@ -69,7 +73,8 @@ def main() -> None:
     """Train every configuration, then print the table."""
     ap = argparse.ArgumentParser(description=__doc__.split("\n")[0])
     ap.add_argument("--minutes", type=float, default=12.0)
-    ap.add_argument("--configs", nargs="+", default=list(CONFIGS), choices=list(CONFIGS))
+    ap.add_argument("--configs", nargs="+", default=["base", "lr3e-4", "net16", "nsteps2048"],
+                    choices=list(CONFIGS))
     ap.add_argument("--episodes", type=int, default=200)
     ap.add_argument("--runs-dir", default="/tmp/kicklab-hparams")
     ap.add_argument("--seed", type=int, default=1)
@@ -90,13 +95,20 @@ def main() -> None:
           f"{args.episodes} held-out kicks")
     print("| config | --set | updates | transitions | " + " | ".join(
         f"{k * third:g}–{(k + 1) * third:g} min" for k in range(3))
-        + " | held-out distance, falls, reward |")
-    print("|---" * 8 + "|")
+        + " | held-out distance, falls, reward | approx KL, behaviour KL |")
+    print("|---" * 9 + "|")
     for name, (rows, parts, (dist, falls, reward)) in results.items():
         cells = " | ".join(f"{r:.2f} / {d:.2f} / {f:.0f}" for r, d, f in parts)
         print(f"| {name} | {' '.join(CONFIGS[name]) or '(profile)'} | {len(rows)} | "
               f"{int(rows[-1]['steps']):,} | {cells} | {dist:.2f} m, {falls:.1f}%, "
-              f"{reward:.2f} |")
+              f"{reward:.2f} | {_mean(rows, 'approx_kl'):.3f}, "
+              f"{_mean(rows, 'behaviour_kl'):.3f} |")
+
+
+def _mean(rows: list[dict], key: str) -> float:
+    """Mean of a metrics column over the updates that logged it (nan if none did)."""
+    values = [float(r[key]) for r in rows if r.get(key) not in (None, "")]
+    return float(np.nanmean(values)) if values else float("nan")
 
 
 if __name__ == "__main__":

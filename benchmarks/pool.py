@@ -1,13 +1,15 @@
 """Table III of the paper on this machine: PPO training throughput per env-pool kind.
 
     python benchmarks/pool.py [--minutes 3] [--envs 2 4 8] [--workers 2] [--profile straight]
-                              [--pools async workers sync subproc] [--rounds 1]
+                              [--pools async workers overlap sync subproc] [--rounds 1]
 
 For each env count, trains the profile's PPO for the same wall time with
 1. kicklab's async pool (``EnvPool(mode="async")``, ``workers`` processes), the learner
    computing the actions of whichever envs are ready,
 2. the same async pool with the workers acting themselves (``acting="workers"``: a numpy
-   copy of the policy in each worker, complete episodes sent back; pool "workers"),
+   copy of the policy in each worker, complete episodes sent back; pool "workers"), and
+   the same again collecting the next rollout during each PPO update
+   (``collect_during_update``, decoupled PPO; pool "overlap", not in the default set),
 3. its synchronous twin (``mode="sync"``: lockstep over the same workers),
 4. SB3's ``SubprocVecEnv`` (one process per env) with ``PPO.learn``,
 and prints episodes completed, PPO updates done and the mean reward of the
@@ -113,10 +115,13 @@ class Row(NamedTuple):
     wall_s: float  # seconds from the first rollout's start to the end of the last update
 
 
-def run_pool(profile: Profile, mode: str, minutes: float, acting: str = "learner") -> Row:
-    """kicklab's PPO on the pool in ``mode`` (its wall time includes the workers' start)."""
+def run_pool(profile: Profile, mode: str, minutes: float, acting: str = "learner",
+             overlap: bool = False) -> Row:
+    """kicklab's PPO on the pool in ``mode`` (its wall time includes the workers' start);
+    ``overlap`` collects the next rollout during each update (``collect_during_update``)."""
     with tempfile.TemporaryDirectory() as root:
-        p = profile.with_overrides(hours=minutes / 60.0, checkpoint_minutes=1e6, acting=acting)
+        p = profile.with_overrides(hours=minutes / 60.0, checkpoint_minutes=1e6, acting=acting,
+                                   collect_during_update=overlap)
         run = RunFolder.create(root, f"bench-{mode}", p, "benchmarks/pool.py")
         train_run(run, pool_mode=mode)
         rows = run.metrics()
@@ -211,7 +216,7 @@ def main() -> None:
                     help="start every variant from this trained kick file (default: a fresh "
                     "network; a keyframe kick's cloning would take part of the wall time)")
     ap.add_argument("--pools", nargs="+", default=["async", "workers", "sync", "subproc"],
-                    choices=["async", "workers", "sync", "subproc"])
+                    choices=["async", "workers", "overlap", "sync", "subproc"])
     ap.add_argument("--rounds", type=int, default=1,
                     help="repeat every row this many times, interleaved, and print the mean "
                     "ratios (the machine's speed drifts within minutes)")
@@ -249,6 +254,8 @@ def _variants(p: Profile, minutes: float, pools: list[str]) -> list[tuple[str, o
     variants = {"async": ("kicklab async", lambda: run_pool(p, "async", minutes)),
                 "workers": ("kicklab async, workers act",
                             lambda: run_pool(p, "async", minutes, "workers")),
+                "overlap": ("kicklab async, workers act, collecting during the update",
+                            lambda: run_pool(p, "async", minutes, "workers", overlap=True)),
                 "sync": ("kicklab sync", lambda: run_pool(p, "sync", minutes)),
                 "subproc": ("SB3 SubprocVecEnv", lambda: run_subproc(p, minutes))}
     return [variants[k] for k in pools]

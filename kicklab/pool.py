@@ -444,7 +444,8 @@ class EnvPool:
     # --- public API -------------------------------------------------------------------
     def collect(self, policy: PolicyFn | WorkerPolicy, min_steps: int,
                 timeout: float | None = None,
-                stop: Callable[[], bool] | None = None) -> list[Episode]:
+                stop: Callable[[], bool] | None = None,
+                latest: Callable[[], WorkerPolicy] | None = None) -> list[Episode]:
         """Complete episodes, in order of completion, until they hold >= ``min_steps``
         transitions; the last one returned is the one that reached ``min_steps``.
 
@@ -455,7 +456,10 @@ class EnvPool:
         a ``WorkerPolicy``, sent to the workers, which pause when the call returns.
         ``TimeoutError`` if no worker answers within ``timeout`` seconds (the pool stays
         usable); Ctrl-C closes it.  ``stop()``, polled while waiting, ends the call early
-        with ``CollectStopped`` (episodes so far stay in the pool)."""
+        with ``CollectStopped`` (episodes so far stay in the pool).  ``latest()`` (acting
+        "workers"), polled the same way, gives the policy to act with: one other than the
+        running one is sent to the workers, which act with it from their next step (a
+        learner that updates while the pool collects)."""
         if self._closed:
             raise RuntimeError("the pool is closed")
         episodes: list[Episode] = []
@@ -476,7 +480,9 @@ class EnvPool:
                     raise CollectStopped
                 if self.acting == "learner" and self._should_act():
                     self._act(policy)
-                self._pump(timeout, polling=stop is not None)
+                if latest is not None and self.acting == "workers":
+                    self._refresh(latest())
+                self._pump(timeout, polling=stop is not None or latest is not None)
         except KeyboardInterrupt:
             self.close()
             raise
@@ -564,6 +570,11 @@ class EnvPool:
         for w in range(self.workers):
             if self._ready[w]:
                 self._send(w, ("run", policy))
+
+    def _refresh(self, policy: WorkerPolicy) -> None:
+        """acting="workers": switch the running workers to ``policy`` if it is a new one."""
+        if policy is not self._policy:
+            self._run_workers(policy)
 
     def _pause_workers(self) -> None:
         """acting="workers": the workers stop stepping (their episodes in flight wait)."""

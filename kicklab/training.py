@@ -13,13 +13,19 @@ The pool acts with ``Actor``, a copy of the policy refreshed after every
 update; with the profile's ``acting = "workers"`` the pool's workers get that
 copy (a ``PolicySnapshot``) at the start of each rollout and act themselves.
 With ``collect_during_update`` (off by default) the next rollout is collected
-while PPO updates on the last one, so the workers do not idle
-through the update; that rollout's early transitions come from the policy one
-update behind, and keep its log-probabilities, so PPO's ratio is the right
-importance weight -- but PPO's clip and ``target_kl`` are then centred on that
-older policy, and learning stalled (BENCHMARKS.md).  Episodes still in flight
-when a rollout is complete continue into the next one the same way.  Values are
-recomputed with the current value net before the advantages.
+while PPO updates on the last one, so the workers do not idle through the
+update; that rollout's early transitions come from the policy one update behind
+(acting in the workers, the pool sends them the new policy when the update ends,
+``EnvPool.collect``'s ``latest``).  Such a rollout is
+*decoupled* before the update (``decouple_behaviour``): PPO's clip and
+``target_kl`` are centred on the current policy, and each advantage is weighted
+by the current over the behaviour policy's probability.  (Until stop 22 the
+rollout kept the older policy's log-probabilities as PPO's centre, which the
+current policy was already ~target_kl away from, and learning stalled;
+BENCHMARKS.md.)  Episodes still in flight when a rollout is complete continue
+into the next one, keeping their log-probabilities.  Values are recomputed with
+the current value net before the advantages.  Every update logs
+``behaviour_kl``, an estimate of KL(behaviour || current) over its rollout.
 """
 
 from __future__ import annotations
@@ -87,6 +93,7 @@ class UpdateStats:
     losses: dict[str, float] = field(default_factory=dict)
     collect_s: float = math.nan  # wall time the pool took to collect this update's rollout
     update_s: float = math.nan  # wall time of the advantages, PPO's update and the actor sync
+    behaviour_kl: float = math.nan  # KL(behaviour || current policy) over the rollout, estimated
 
     def row(self) -> dict[str, float]:
         """Flat dict for the CSV."""
@@ -261,6 +268,32 @@ def episodes_to_buffer(model: PPO, episodes: list[Episode]) -> RolloutBuffer:
     return buf
 
 
+MAX_BEHAVIOUR_WEIGHT = 2.0
+"""Cap on the current/behaviour probability ratio that weights a stale transition's advantage
+(a rare large ratio would otherwise dominate its minibatch)."""
+
+
+def behaviour_log_ratio(model: PPO, buffer: RolloutBuffer) -> np.ndarray:
+    """log pi_behaviour - log pi_current of each transition in ``buffer`` (0 where the
+    current policy collected it)."""
+    obs = torch.as_tensor(buffer.observations[:, 0])
+    actions = torch.as_tensor(buffer.actions[:, 0])
+    with torch.no_grad():
+        _, current, _ = model.policy.evaluate_actions(obs, actions)
+    return buffer.log_probs[:, 0] - current.numpy()
+
+
+def decouple_behaviour(buffer: RolloutBuffer, log_ratio: np.ndarray) -> None:
+    """Decoupled PPO (Hilton et al. 2021, "Batch size-invariance for policy optimization"):
+    centre PPO's clip on the current policy by making it the buffer's old policy, and weight
+    each advantage by pi_current / pi_behaviour (capped at ``MAX_BEHAVIOUR_WEIGHT``).  PPO's
+    clipped term is linear in the advantage, so that weight is the importance weight of a
+    transition an older policy collected.  The returns (the value net's targets) stay."""
+    weight = np.minimum(np.exp(-log_ratio), MAX_BEHAVIOUR_WEIGHT)
+    buffer.log_probs[:, 0] -= log_ratio
+    buffer.advantages[:, 0] *= weight
+
+
 def _rewards(model: PPO, episodes: list[Episode]) -> np.ndarray:
     """Rewards, with a truncated episode's last reward bootstrapped from its final value."""
     rewards = [e.rewards.astype(np.float32).copy() for e in episodes]
@@ -376,6 +409,9 @@ def _loop(run, profile, pool, model, norm, state: Checkpoint, stop, on_update, l
             t_update = time.monotonic()
             norm.update(episodes)
             buffer = episodes_to_buffer(model, episodes)  # advantages
+            log_ratio = behaviour_log_ratio(model, buffer)
+            if profile.collect_during_update:  # the rollout is one update behind
+                decouple_behaviour(buffer, log_ratio)
             state.steps += buffer.buffer_size
             state.episodes += len(episodes)
             if profile.collect_during_update:  # next rollout, by the policy before this update
@@ -387,7 +423,8 @@ def _loop(run, profile, pool, model, norm, state: Checkpoint, stop, on_update, l
                 pending = collector.submit(_timed_collect, pool, actor, profile.rollout_steps)
             state.update += 1
             state.wall_s = time.monotonic() - t0
-            stats = _stats(state, episodes, pool, losses, buffer.buffer_size, collect_s, update_s)
+            stats = _stats(state, episodes, pool, losses, buffer.buffer_size, collect_s, update_s,
+                           float(log_ratio.mean()))
             run.append_metrics(stats)  # log
             log.info("update %d: %s", stats.update, stats.row())
             if on_update:
@@ -411,7 +448,8 @@ def _timed_collect(pool: EnvPool, actor: Actor, min_steps: int) -> tuple[list[Ep
     t = time.monotonic()
     if pool.acting == "workers":
         try:
-            episodes = pool.collect(actor.snapshot(), min_steps, stop=actor.stop)
+            episodes = pool.collect(actor.snapshot(), min_steps, stop=actor.stop,
+                                    latest=actor.snapshot)
         except CollectStopped:
             raise Interrupted from None
     else:
@@ -420,10 +458,12 @@ def _timed_collect(pool: EnvPool, actor: Actor, min_steps: int) -> tuple[list[Ep
 
 
 def _stats(state: Checkpoint, episodes: list[Episode], pool: EnvPool, losses: dict,
-           rollout: int, collect_s: float, update_s: float) -> UpdateStats:
+           rollout: int, collect_s: float, update_s: float,
+           behaviour_kl: float = math.nan) -> UpdateStats:
     reward, distance, falls = episode_summary(episodes)
     pool_stats = pool.stats()
     return UpdateStats(state.update, state.steps, state.episodes, state.wall_s,
                        state.episodes / max(state.wall_s, 1e-9), reward, distance, falls, rollout,
                        int(pool_stats.get("dropped_episodes", 0)),
-                       int(pool_stats.get("restarts", 0)), losses, collect_s, update_s)
+                       int(pool_stats.get("restarts", 0)), losses, collect_s, update_s,
+                       behaviour_kl)

@@ -81,11 +81,12 @@ class Profile:
     """Initial standard deviation of the policy's Gaussian.  SB3's default 1 makes every
     episode fall, so nothing is learned; 0.02-0.05 around the start pose lets learning begin."""
     collect_during_update: bool = False
-    """Collect the next rollout while PPO updates on the last one (its first transitions then
-    come from the policy one update behind, with their log-probabilities).  Off by default:
-    PPO's clip and target_kl are then centred on that older policy, which the current one is
-    already ~target_kl away from, so an update has almost no room left (a run's reward went
-    flat for 100 updates with it on, BENCHMARKS.md); it gains ~9% episodes/s."""
+    """Collect the next rollout while PPO updates on the last one, so that the workers do not
+    wait through the update.  That rollout then comes from the policy one update behind; it
+    is decoupled before its update (``kicklab.training.decouple_behaviour``: the clip centred
+    on the current policy, advantages weighted by current/behaviour probability).  Until stop
+    22 PPO's clip stayed centred on the older policy and a run's reward went flat for 100
+    updates with this on (BENCHMARKS.md)."""
     acting: str = "learner"
     """Where the pool computes actions: ``learner`` (the learner takes whichever envs are
     ready and samples their actions in one batched call) or ``workers`` (each worker runs a

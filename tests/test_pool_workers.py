@@ -134,6 +134,37 @@ def test_stop_ends_collect_and_keeps_its_episodes():
         assert all(same(ep, r) for ep, r in zip(group, reference(i, SEED + i, len(group))))
 
 
+class Tagged:
+    """The toy policy, each transition tagged with this policy's number."""
+
+    def __init__(self, tag: int) -> None:
+        self.tag = tag
+
+    def act(self, obs, noise):
+        actions, extras = policy(obs)
+        return actions, {**extras, "tag": np.full(len(obs), self.tag)}
+
+
+def test_latest_policy_reaches_the_workers_within_a_collect():
+    """With ``latest`` the workers switch to a new policy in the middle of a collect: later
+    transitions carry its tag, and no episode goes back to the old one; the envs' episodes
+    stay their sequential runs (both policies act alike)."""
+    first, second, polls = Tagged(1), Tagged(2), [0]
+
+    def latest():
+        polls[0] += 1
+        return first if polls[0] < 5 else second
+
+    with EnvPool(counting_env, 3, 2, seed=SEED, acting="workers") as pool:
+        got = pool.collect(first, 400, timeout=30, latest=latest)
+    tags = [ep.extras["tag"] for ep in got]
+    assert tags[0][0] == 1 and tags[-1][-1] == 2
+    assert all(np.all(np.diff(t) >= 0) for t in tags)
+    for i, group in enumerate(by_env(got, 3)):
+        for ep, r in zip(group, reference(i, SEED + i, len(group))):
+            assert np.array_equal(ep.obs, r.obs) and np.array_equal(ep.actions, r.actions)
+
+
 def test_acting_arguments_are_checked():
     """An unknown acting, workers acting with the lockstep twin, and a plain function given
     to a pool whose workers act are refused."""

@@ -92,7 +92,8 @@ def test_atomic_write_has_the_usual_file_mode(tmp_path):
 
 
 @pytest.mark.parametrize(("overlap", "acting"),
-                         [(True, "learner"), (False, "learner"), (False, "workers")])
+                         [(True, "learner"), (True, "workers"), (False, "learner"),
+                          (False, "workers")])
 def test_train_run_counts_real_transitions(tmp_path, overlap, acting):
     """With and without collecting during the update, acting in the learner or in the workers,
     steps are the rollouts' real transitions and every rollout holds at least n_steps * envs
@@ -108,6 +109,7 @@ def test_train_run_counts_real_transitions(tmp_path, overlap, acting):
     assert not result.interrupted and rows[-1]["steps"] >= 300
     assert rows[-1]["steps"] == sum(r["rollout_steps"] for r in rows)
     assert all(r["rollout_steps"] >= p.rollout_steps for r in rows)
+    assert all(np.isfinite(r["behaviour_kl"]) for r in rows)
 
 
 def test_straight_kick_opened_for_multidir_ignores_the_task_inputs(env):
@@ -194,3 +196,44 @@ def test_policy_snapshot_acts_like_the_learners_actor(env):
     np.testing.assert_array_equal(got, want)
     np.testing.assert_array_equal(extras["log_prob"], want_extras["log_prob"])
     np.testing.assert_array_equal(extras["nobs"], want_extras["nobs"])
+
+
+def _on_policy_buffer(env, seed: int):
+    """A model and a buffer of 64 transitions whose actions and log-probs are its own."""
+    model = build_model(load_profile("quick"), env.observation_space, env.action_space, seed)
+    obs = np.random.default_rng(seed).normal(size=(64, env.observation_space.shape[0]))
+    obs = torch.as_tensor(obs, dtype=torch.float32)
+    with torch.no_grad():
+        actions, _, log_prob = model.policy(obs)
+    ep = Episode(0, obs.numpy(), actions.numpy(), np.ones(64, np.float32),
+                 {"nobs": obs.numpy(), "log_prob": log_prob.numpy()}, obs[-1].numpy(), True,
+                 False, {})
+    return model, episodes_to_buffer(model, [ep])
+
+
+def test_behaviour_log_ratio_is_zero_for_the_policys_own_rollout(env):
+    """A rollout the current policy collected has log pi_behaviour - log pi_current = 0."""
+    from kicklab.training import behaviour_log_ratio
+
+    model, buf = _on_policy_buffer(env, 1)
+    assert np.abs(behaviour_log_ratio(model, buf)).max() < 1e-4
+
+
+def test_decoupling_centres_ppo_on_the_current_policy_and_weights_advantages(env):
+    """After the policy moved, decouple_behaviour makes the buffer's log-probs the current
+    policy's and multiplies each advantage by min(pi_current / pi_behaviour, cap); the
+    value targets stay."""
+    from kicklab.training import MAX_BEHAVIOUR_WEIGHT, behaviour_log_ratio, decouple_behaviour
+
+    model, buf = _on_policy_buffer(env, 2)
+    with torch.no_grad():
+        model.policy.log_std += 0.3
+        model.policy.action_net.bias += 0.05
+    advantages, returns = buf.advantages.copy(), buf.returns.copy()
+    log_ratio = behaviour_log_ratio(model, buf)
+    assert np.abs(log_ratio).min() > 1e-3
+    decouple_behaviour(buf, log_ratio)
+    assert np.abs(behaviour_log_ratio(model, buf)).max() < 1e-4
+    weight = np.minimum(np.exp(-log_ratio), MAX_BEHAVIOUR_WEIGHT)
+    np.testing.assert_allclose(buf.advantages[:, 0], advantages[:, 0] * weight, rtol=1e-5)
+    np.testing.assert_array_equal(buf.returns, returns)
