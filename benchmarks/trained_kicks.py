@@ -20,6 +20,7 @@ import numpy as np
 
 from kicklab.env import make_env
 from kicklab.episodes import run_episode
+from kicklab.errors import KicklabError
 from kicklab.kicks import NoisyKick, load_kick
 
 FIRST_SEED = 900_000_000
@@ -78,7 +79,10 @@ def main() -> None:
     ap.add_argument("--first-seed", type=int, default=FIRST_SEED)
     ap.add_argument("--noise", type=float, default=0.0, help="action noise std (0 = mean)")
     args = ap.parse_args()
-    robot, task = kick_robot_task(args.kick)
+    try:
+        robot, task = kick_robot_task(args.kick)
+    except KicklabError as e:  # a kick that does not load: its one-line reason
+        ap.exit(2, f"trained_kicks.py: error: {e}\n")
     seeds = list(range(args.first_seed, args.first_seed + args.episodes))
     rows = kick_rows_parallel(args.kick, robot, task, seeds, args.processes, args.noise)
     d = np.array([r[0] for r in rows])

@@ -86,7 +86,9 @@ class Profile:
     is decoupled before its update (``kicklab.training.decouple_behaviour``: the clip centred
     on the current policy, advantages weighted by current/behaviour probability).  Until stop
     22 PPO's clip stayed centred on the older policy and a run's reward went flat for 100
-    updates with this on (BENCHMARKS.md)."""
+    updates with this on.  Off by default: on 2 cores the update then takes its CPU from
+    the workers, and it bought +1.4% transitions and no episodes/s (BENCHMARKS.md, "Env
+    pool", stop 22); it can help where the learner has a core of its own."""
     acting: str = "learner"
     """Where the pool computes actions: ``learner`` (the learner takes whichever envs are
     ready and samples their actions in one batched call) or ``workers`` (each worker runs a
