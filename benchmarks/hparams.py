@@ -107,8 +107,8 @@ def main() -> None:
 
 def _mean(rows: list[dict], key: str) -> float:
     """Mean of a metrics column over the updates that logged it (nan if none did)."""
-    values = [float(r[key]) for r in rows if r.get(key) not in (None, "")]
-    return float(np.nanmean(values)) if values else float("nan")
+    values = [r[key] for r in rows if not np.isnan(r.get(key, np.nan))]
+    return float(np.mean(values)) if values else float("nan")
 
 
 if __name__ == "__main__":

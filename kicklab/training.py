@@ -410,11 +410,10 @@ def _loop(run, profile, pool, model, norm, state: Checkpoint, stop, on_update, l
             norm.update(episodes)
             buffer = episodes_to_buffer(model, episodes)  # advantages
             log_ratio = behaviour_log_ratio(model, buffer)
-            if profile.collect_during_update:  # the rollout is one update behind
-                decouple_behaviour(buffer, log_ratio)
             state.steps += buffer.buffer_size
             state.episodes += len(episodes)
-            if profile.collect_during_update:  # next rollout, by the policy before this update
+            if profile.collect_during_update:  # this rollout is one update behind; the next
+                decouple_behaviour(buffer, log_ratio)  # starts by the policy before this update
                 pending = collector.submit(_timed_collect, pool, actor, profile.rollout_steps)
             losses = update(model, buffer, state.steps, profile.steps or state.steps)  # update
             actor.sync(model, norm)
@@ -458,8 +457,7 @@ def _timed_collect(pool: EnvPool, actor: Actor, min_steps: int) -> tuple[list[Ep
 
 
 def _stats(state: Checkpoint, episodes: list[Episode], pool: EnvPool, losses: dict,
-           rollout: int, collect_s: float, update_s: float,
-           behaviour_kl: float = math.nan) -> UpdateStats:
+           rollout: int, collect_s: float, update_s: float, behaviour_kl: float) -> UpdateStats:
     reward, distance, falls = episode_summary(episodes)
     pool_stats = pool.stats()
     return UpdateStats(state.update, state.steps, state.episodes, state.wall_s,
