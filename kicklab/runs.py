@@ -383,6 +383,9 @@ def check_init(profile: Profile, trust: bool = False,
             raise KicklabError(f"--init {profile.init}: {e}") from None
         return {}, {"robot": profile.robot}
     tensors, meta = read_kick_file(path, trust=trust)
+    if "calibration" in meta:
+        raise KicklabError(f"--init {profile.init}: a calibrated kick picks its own command; "
+                           f"train from the kick it calibrates ({meta['calibration'].get('from')})")
     if profile.residual and "base" not in meta and path == kick_ref(profile.init):
         raise KicklabError(f"--init {profile.init}: a residual run starts from a keyframe or "
                            "reach kick (.toml) or a residual kick, not a plain trained kick")

@@ -82,14 +82,14 @@ class PolicyKick:
                                f"{meta['layout_version']}; this kicklab uses layout "
                                f"{LAYOUT_VERSION}: retrain the kick")
         if "base" not in meta:
-            return cls(tensors, meta)
+            return calibrate(cls(own_tensors(tensors), meta), tensors, meta, path)
         try:
             base = unpack_base(tensors, meta["base"])
         except (KeyError, TypeError, tomllib.TOMLDecodeError) as e:
             raise KicklabError(f"kick file {path}: its base kick is damaged ({e!r})") from None
         except KicklabError as e:
             raise KicklabError(f"kick file {path}: its base kick: {e}") from None
-        return ResidualKick(base, cls(own_tensors(tensors), meta))
+        return calibrate(ResidualKick(base, cls(own_tensors(tensors), meta)), tensors, meta, path)
 
     def reset(self, actions: ActionMap) -> None:
         """Check that the env maps actions as the kick was trained with."""
@@ -120,6 +120,21 @@ class PolicyKick:
         with torch.inference_mode():
             mean = self.actor(torch.from_numpy(self.normalise(obs))).numpy()
         return np.clip(mean, -1.0, 1.0)
+
+
+def calibrate(kick, tensors: Mapping[str, torch.Tensor], meta: Mapping[str, Any], path):
+    """``kick`` wrapped in a ``CalibratedKick`` when the file carries a command model."""
+    if "calibration" not in meta:
+        return kick
+    from kicklab.kicks.calibrated import CalibratedKick, CommandModel
+
+    try:
+        info = meta["calibration"]
+        return CalibratedKick(kick, CommandModel.from_tensors(tensors, info), info["features"])
+    except (KeyError, TypeError) as e:
+        raise KicklabError(f"kick file {path}: its calibration is damaged ({e!r})") from None
+    except KicklabError as e:
+        raise KicklabError(f"kick file {path}: {e}") from None
 
 
 def straight_inputs(robot: str) -> tuple[list[int], np.ndarray]:

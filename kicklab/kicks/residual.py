@@ -31,6 +31,7 @@ import torch
 from kicklab.errors import KicklabError
 from kicklab.layout import ActionMap
 
+CALIBRATION_PREFIX = "calibration/"  #: a calibrated kick's command model (kicks.calibrated)
 BASE_PREFIX = "base/"  #: tensor-name prefix of the base kick's tensors in a kick file
 BASE_KINDS = ("keyframe", "reach", "policy", "residual")
 
@@ -152,4 +153,5 @@ def unpack_base(tensors: Mapping[str, torch.Tensor], spec: Mapping[str, Any],
 
 def own_tensors(tensors: Mapping[str, torch.Tensor]) -> dict[str, torch.Tensor]:
     """A kick file's tensors without its base's."""
-    return {k: v for k, v in tensors.items() if not k.startswith(BASE_PREFIX)}
+    return {k: v for k, v in tensors.items()
+            if not k.startswith(BASE_PREFIX) and not k.startswith(CALIBRATION_PREFIX)}
