@@ -187,19 +187,21 @@ def _start_from_kick(profile: Profile, model: PPO, venv) -> None:
 
 
 def _check_init(profile: Profile) -> None:
-    """Exit with a one-line error unless ``--init`` is empty or a trained kick file for the
-    profile's robot (cloning a keyframe kick would take part of each row's wall time)."""
+    """Exit with a one-line error unless ``--init`` is empty or a plain trained kick file for
+    the profile's robot (cloning a keyframe kick would take part of each row's wall time)."""
     if not profile.init:
         return
     try:
         keyframe = kick_ref(profile.init).suffix == ".toml"
-        if not keyframe:
-            check_init(profile)
+        residual = not keyframe and "base" in check_init(profile)[1]
     except KicklabError as e:
         sys.exit(f"error: {e}")
     if keyframe:
         sys.exit("error: --init takes a trained kick file (cloning a keyframe kick would take "
                  "part of each row's wall time)")
+    if residual:
+        sys.exit(f"error: --init {profile.init} is a residual kick (its base kick plays inside "
+                 "the envs); this benchmark takes a plain trained kick")
 
 
 def main() -> None:

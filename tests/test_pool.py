@@ -369,3 +369,19 @@ def test_a_worker_answers_each_batch_of_actions_in_one_message():
     _send(ours, ("close",))
     thread.join(5)
     assert not thread.is_alive()
+
+
+def test_pool_benchmark_refuses_a_residual_init_kick():
+    """`benchmarks/pool.py --init` of a residual kick: a one-line error, not a traceback."""
+    import subprocess
+    import sys
+    from pathlib import Path
+
+    root = Path(__file__).resolve().parents[1]
+    r = subprocess.run([sys.executable, str(root / "benchmarks/pool.py"), "--init",
+                        str(root / "kicklab/kicks/ppo.kick")], capture_output=True, text=True,
+                       timeout=120, cwd=root)
+    assert r.returncode != 0
+    assert r.stderr.strip().splitlines()[-1:] == [  # (pybullet prints its build time first)
+        f"error: --init {root / 'kicklab/kicks/ppo.kick'} is a residual kick (its base kick "
+        "plays inside the envs); this benchmark takes a plain trained kick"]
