@@ -30,8 +30,11 @@ from kicklab.env import make_env
 from kicklab.errors import KicklabError
 from kicklab.kicks import load_kick
 from kicklab.kicks.calibrated import (
+    FEATURES,
+    RIDGE,
     CalibratedKick,
     CommandSamples,
+    feature_columns,
     sample_commands,
     write_calibrated,
 )
@@ -43,21 +46,22 @@ DISTANCES = [3.0, 3.5, 4.0, 4.5, 5.0, 5.5, 6.0, 7.0, 8.0, 9.0, 10.0]
 BAND = {"directions": (-30.0, 30.0), "distances": (3.0, 10.0)}
 
 
-def samples_job(args: tuple[str, list[int], list[tuple[float, float]]]) -> CommandSamples:
+def samples_job(args: tuple[str, list[int], list[tuple[float, float]], list[str]]
+                ) -> CommandSamples:
     """The sample kicks of some seeds (one process)."""
-    ref, seeds, commands = args
+    ref, seeds, commands, features = args
     kick = load_kick(ref)
     env = make_env(kick.robot, "multidir", **BAND)
     try:
-        return sample_commands(env, kick, seeds, commands)
+        return sample_commands(env, kick, seeds, commands, features)
     finally:
         env.close()
 
 
 def collect(ref: str, seeds: list[int], commands: list[tuple[float, float]],
-            processes: int) -> CommandSamples:
+            processes: int, features: list[str]) -> CommandSamples:
     """Sample kicks of every seed and command, the seeds dealt to ``processes`` processes."""
-    jobs = [(ref, seeds[i::processes], commands) for i in range(processes)]
+    jobs = [(ref, seeds[i::processes], commands, features) for i in range(processes)]
     with mp.get_context("forkserver").Pool(processes) as pool:
         return CommandSamples.concat(pool.map(samples_job, jobs))
 
@@ -82,6 +86,9 @@ def main() -> None:
     ap.add_argument("--directions", type=float, nargs="+", default=DIRECTIONS)
     ap.add_argument("--distances", type=float, nargs="+", default=DISTANCES)
     ap.add_argument("--processes", type=int, default=2)
+    ap.add_argument("--features", nargs="+", default=list(FEATURES),
+                    help="observation fields the model reads (kicklab.layout)")
+    ap.add_argument("--ridge", type=float, default=RIDGE, help="ridge penalty of the fit")
     ap.add_argument("--check", type=int, default=0, help="monitoring seeds to score on (0: none)")
     ap.add_argument("--save-samples", metavar="NPZ", help="also write the sample kicks here")
     ap.add_argument("--samples", metavar="NPZ", help="fit from these samples instead of playing")
@@ -99,16 +106,21 @@ def main() -> None:
         if args.samples:
             samples = CommandSamples.load(args.samples)
         else:
-            samples = collect(args.kick, seeds, commands, args.processes)
+            samples = collect(args.kick, seeds, commands, args.processes, args.features)
+        width = len(feature_columns(kick.robot, args.features))
+        if samples.features.shape[1] != width:
+            raise KicklabError(f"the samples hold {samples.features.shape[1]} features, "
+                               f"--features {' '.join(args.features)} are {width}")
         if args.save_samples:
             samples.save(args.save_samples)
-        model = samples.fit()
+        model = samples.fit(args.ridge)
         grid = len(model.commands)
         info = {"from": args.kick, "seeds": len(samples.fell) // grid,
                 "first_seed": None if args.samples else args.first_seed,
                 "samples_file": args.samples, "samples": len(samples.fell),
+                "ridge": args.ridge,
                 "made_by": "python -m benchmarks.calibrate " + shlex.join(sys.argv[1:])}
-        write_calibrated(args.kick, args.out, model, info)
+        write_calibrated(args.kick, args.out, model, info, args.features)
     except KicklabError as e:
         ap.exit(2, f"calibrate: error: {e}\n")
     print(f"{len(samples.fell)} sample kicks ({len(samples.fell) // grid} seeds x {grid} commands) "

@@ -247,3 +247,17 @@ def test_samples_round_trip_through_npz(tmp_path):
     (tmp_path / "bad.npz").write_bytes(b"not a zip")
     with pytest.raises(KicklabError, match="cannot read samples"):
         CommandSamples.load(tmp_path / "bad.npz")
+
+
+def test_calibrate_script_refuses_samples_of_other_features(tmp_path):
+    """`--samples` whose feature count differs from `--features`: one-line error, exit 2."""
+    rng = np.random.default_rng(3)
+    CommandSamples(np.zeros((30, 2)), rng.normal(size=(30, 3)), rng.normal(size=(30, 2)),
+                   np.zeros(30, bool), np.zeros(30)).save(tmp_path / "s.npz")
+    r = subprocess.run([sys.executable, "-m", "benchmarks.calibrate", str(UNCALIBRATED), "--out",
+                        str(tmp_path / "x.kick"), "--samples", str(tmp_path / "s.npz")],
+                       capture_output=True, text=True, timeout=60, cwd=ROOT)
+    assert r.returncode == 2
+    assert r.stderr.strip().splitlines()[-1] == (
+        "calibrate: error: the samples hold 3 features, --features ball up ball_angle are 9")
+    assert not (tmp_path / "x.kick").exists()

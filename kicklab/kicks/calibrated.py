@@ -135,7 +135,8 @@ class CommandModel:
 
 
 def fit_command_model(commands: np.ndarray, features: np.ndarray, ends: np.ndarray,
-                      fell: np.ndarray, fall_rewards: np.ndarray) -> CommandModel:
+                      fell: np.ndarray, fall_rewards: np.ndarray,
+                      ridge: float = RIDGE) -> CommandModel:
     """Fit one ridge regression per distinct command from sample kicks: ``commands`` (N, 2),
     ``features`` (N, F), ``ends`` (N, 2), ``fell`` (N,), ``fall_rewards`` (N,) (the reward of
     each sample as a fall; only the fallen samples' are used)."""
@@ -151,7 +152,7 @@ def fit_command_model(commands: np.ndarray, features: np.ndarray, ends: np.ndarr
         if len(x) < x.shape[1]:
             raise KicklabError(f"command {command.tolist()}: {len(x)} standing samples, the model "
                                f"needs at least {x.shape[1]}: collect more seeds")
-        penalty = RIDGE * np.eye(x.shape[1])
+        penalty = ridge * np.eye(x.shape[1])
         penalty[0, 0] = 0.0
         w = np.linalg.solve(x.T @ x + penalty, x.T @ ends[standing])
         weights.append(w)
@@ -246,20 +247,22 @@ class CommandSamples:
         except (OSError, KeyError, ValueError) as e:
             raise KicklabError(f"cannot read samples {path}: {e}") from None
 
-    def fit(self) -> CommandModel:
+    def fit(self, ridge: float = RIDGE) -> CommandModel:
         """The command model of these samples."""
-        return fit_command_model(self.commands, self.features, self.ends, self.fell, self.rewards)
+        return fit_command_model(self.commands, self.features, self.ends, self.fell, self.rewards,
+                                 ridge)
 
 
-def sample_commands(env, kick, seeds: Sequence[int],
-                    commands: Sequence[Sequence[float]]) -> CommandSamples:
-    """Play ``kick`` in ``env`` on every seed with every command (direction deg, distance m)."""
+def sample_commands(env, kick, seeds: Sequence[int], commands: Sequence[Sequence[float]],
+                    features: Sequence[str] = FEATURES) -> CommandSamples:
+    """Play ``kick`` in ``env`` on every seed with every command (direction deg, distance m);
+    ``features`` name the observation fields recorded at the first cycle."""
     if isinstance(kick, CalibratedKick):
         raise KicklabError(f"{kick.name} is calibrated already (it would override the commands); "
                            "sample the kick it calibrates")
     from kicklab.episodes import run_episode
 
-    columns = feature_columns(kick.robot)
+    columns = feature_columns(kick.robot, features)
     rows: list[tuple] = []
     for seed in seeds:
         for command in commands:
@@ -270,7 +273,8 @@ def sample_commands(env, kick, seeds: Sequence[int],
                             enumerate((np.float64, np.float64, np.float64, bool, np.float64))))
 
 
-def write_calibrated(source, out, model: CommandModel, info: Mapping[str, Any]) -> None:
+def write_calibrated(source, out, model: CommandModel, info: Mapping[str, Any],
+                     features: Sequence[str] = FEATURES) -> None:
     """Write ``out``: the kick file ``source`` (bundled name or path) with ``model`` added
     (``info`` becomes the metadata's ``calibration`` entry, with the feature names)."""
     path = bundled_kicks().get(str(source)) or source
@@ -282,6 +286,6 @@ def write_calibrated(source, out, model: CommandModel, info: Mapping[str, Any]) 
     policy = {k: v for k, v in tensors.items()
               if not k.startswith(BASE_PREFIX) and k not in normaliser}
     base = {k: v for k, v in tensors.items() if k.startswith(BASE_PREFIX)}
-    entry = {"features": list(FEATURES), "fall_value": model.fall_value, **info}
+    entry = {"features": list(features), "fall_value": model.fall_value, **info}
     save_kick_file(out, policy, {**meta, "calibration": entry}, normaliser_stats(tensors),
                    {**base, **model.tensors()})
