@@ -24,11 +24,12 @@ from kicklab.kicks.calibrated import (
     feature_columns,
     fit_command_model,
     sample_commands,
-    task_indices,
     write_calibrated,
 )
 from kicklab.kicks.residual import ResidualKick
+from kicklab.layout import task_columns
 from kicklab.profiles import Profile
+from kicklab.robot import get_robot
 from kicklab.runs import check_init
 
 N_FEATURES = len(feature_columns("naotoe"))
@@ -127,7 +128,7 @@ def test_calibrated_kick_plays_its_kick_with_the_picked_command():
     inner = Recorder()
     kick = CalibratedKick(inner, exact_model([(-20.0, 3.0), (20.0, 9.0)]))
     kick.reset(None)
-    di, dd = task_indices("naotoe")
+    di, dd = task_columns(get_robot("naotoe"))
     obs = np.zeros(120)
     obs[di], obs[dd] = math.radians(25.0), 0.85
     for cycle in range(3):

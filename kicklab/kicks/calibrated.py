@@ -12,7 +12,7 @@ target, and plays its kick with that command in the observation's direction and 
 entries for the whole kick.  The kick itself is unchanged.
 
 The model is fitted from kicks played with every command of the grid on many start states
-(``command_samples``, ``fit_command_model``); ``benchmarks/calibrate.py`` does both and writes
+(``sample_commands``, ``fit_command_model``); ``benchmarks/calibrate.py`` does both and writes
 a kick file that carries the model (tensors under ``calibration/``, its description in the
 metadata's ``calibration`` entry).
 """
@@ -37,9 +37,9 @@ from kicklab.kickfile import (
     save_kick_file,
 )
 from kicklab.kicks import bundled_kicks
-from kicklab.kicks.residual import BASE_PREFIX
+from kicklab.kicks.residual import BASE_PREFIX, own_tensors
 from kicklab.kicks.residual import CALIBRATION_PREFIX as PREFIX
-from kicklab.layout import DISTANCE_SCALE, ActionMap, obs_fields
+from kicklab.layout import DISTANCE_SCALE, ActionMap, obs_fields, task_columns
 from kicklab.rewards import MULTIDIR_WEIGHTS
 from kicklab.robot import get_robot
 
@@ -57,12 +57,6 @@ def feature_columns(robot: str, names: Sequence[str] = FEATURES) -> np.ndarray:
         raise KicklabError(f"unknown observation field(s) {', '.join(unknown)} in a calibration")
     return np.concatenate([np.arange(fields[n].start, fields[n].start + fields[n].size)
                            for n in names])
-
-
-def task_indices(robot: str) -> tuple[int, int]:
-    """The observation indices of the desired direction and distance."""
-    fields = obs_fields(get_robot(robot))
-    return fields["direction"].start, fields["distance"].start
 
 
 def design(features: np.ndarray, mean: np.ndarray, scale: np.ndarray) -> np.ndarray:
@@ -174,7 +168,7 @@ class CalibratedKick:
         if len(self._columns) != len(model.mean):
             raise KicklabError(f"calibration reads {len(model.mean)} features, the fields "
                                f"{', '.join(features)} hold {len(self._columns)}")
-        self._task = task_indices(kick.robot)
+        self._task = task_columns(get_robot(kick.robot))
         self.command: np.ndarray | None = None  #: this kick's command (deg, m), set at cycle 0
 
     def reset(self, actions: ActionMap) -> None:
@@ -198,7 +192,7 @@ class CommandKick:
     def __init__(self, kick, command: Sequence[float]) -> None:
         self.kick, self.command = kick, np.asarray(command, dtype=np.float64)
         self.name, self.robot = kick.name, kick.robot
-        self._task = task_indices(kick.robot)
+        self._task = task_columns(get_robot(kick.robot))
         self.first_obs: np.ndarray | None = None  #: the observation at cycle 0 of the last kick
 
     def reset(self, actions: ActionMap) -> None:
@@ -282,9 +276,7 @@ def write_calibrated(source, out, model: CommandModel, info: Mapping[str, Any],
     if "calibration" in meta:
         raise KicklabError(f"{source} is calibrated already; calibrate the kick it calibrates "
                            f"({meta['calibration'].get('from')})")
-    normaliser = (OBS_RMS_MEAN, OBS_RMS_VAR)
-    policy = {k: v for k, v in tensors.items()
-              if not k.startswith(BASE_PREFIX) and k not in normaliser}
+    policy = {k: v for k, v in own_tensors(tensors).items() if k not in (OBS_RMS_MEAN, OBS_RMS_VAR)}
     base = {k: v for k, v in tensors.items() if k.startswith(BASE_PREFIX)}
     entry = {"features": list(features), "fall_value": model.fall_value, **info}
     save_kick_file(out, policy, {**meta, "calibration": entry}, normaliser_stats(tensors),

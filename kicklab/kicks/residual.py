@@ -153,5 +153,4 @@ def unpack_base(tensors: Mapping[str, torch.Tensor], spec: Mapping[str, Any],
 
 def own_tensors(tensors: Mapping[str, torch.Tensor]) -> dict[str, torch.Tensor]:
     """A kick file's tensors without its base's."""
-    return {k: v for k, v in tensors.items()
-            if not k.startswith(BASE_PREFIX) and not k.startswith(CALIBRATION_PREFIX)}
+    return {k: v for k, v in tensors.items() if not k.startswith((BASE_PREFIX, CALIBRATION_PREFIX))}
