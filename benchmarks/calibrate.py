@@ -105,12 +105,12 @@ def main() -> None:
         t0 = time.time()
         if args.samples:
             samples = CommandSamples.load(args.samples)
+            width = len(feature_columns(kick.robot, args.features))
+            if samples.features.shape[1] != width:
+                raise KicklabError(f"the samples hold {samples.features.shape[1]} features, "
+                                   f"--features {' '.join(args.features)} are {width}")
         else:
             samples = collect(args.kick, seeds, commands, args.processes, args.features)
-        width = len(feature_columns(kick.robot, args.features))
-        if samples.features.shape[1] != width:
-            raise KicklabError(f"the samples hold {samples.features.shape[1]} features, "
-                               f"--features {' '.join(args.features)} are {width}")
         if args.save_samples:
             samples.save(args.save_samples)
         model = samples.fit(args.ridge)

@@ -5,7 +5,10 @@ from __future__ import annotations
 import functools
 import os
 import signal
+import subprocess
+import sys
 import time
+from pathlib import Path
 
 import gymnasium as gym
 import numpy as np
@@ -373,10 +376,6 @@ def test_a_worker_answers_each_batch_of_actions_in_one_message():
 
 def test_pool_benchmark_refuses_a_residual_init_kick():
     """`benchmarks/pool.py --init` of a residual kick: a one-line error, not a traceback."""
-    import subprocess
-    import sys
-    from pathlib import Path
-
     root = Path(__file__).resolve().parents[1]
     r = subprocess.run([sys.executable, str(root / "benchmarks/pool.py"), "--init",
                         str(root / "kicklab/kicks/ppo.kick")], capture_output=True, text=True,
