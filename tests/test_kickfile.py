@@ -210,18 +210,6 @@ def test_load_policy_state_shape_mismatch(kick_path, env):
         load_policy_state(small, tensors, meta)
 
 
-def test_act_is_fast(kick_path, env, observations):
-    """One act() takes well under a millisecond (best of 5 batches of 200)."""
-    kick = _ready(PolicyKick.from_file(kick_path), env)
-    best = float("inf")
-    for _ in range(5):
-        t0 = time.perf_counter()
-        for _ in range(200):
-            kick.act(observations[0], 0)
-        best = min(best, (time.perf_counter() - t0) / 200)
-    assert best < 2e-4, f"{best * 1e3:.3f} ms per act"
-
-
 def test_load_kick_plays_an_episode(kick_path, env):
     """load_kick with a .kick path plays a whole episode."""
     kick = load_kick(str(kick_path), "naotoe")

@@ -125,14 +125,27 @@ def collect_in_pieces(pool: EnvPool, pieces=(7, 1, 40, 25)) -> list[Episode]:
     return [ep for n in pieces for ep in pool.collect(policy, n, timeout=30)]
 
 
+#: how long a test waits for every env to reach its episode count: a deadline, not a count of
+#: collect calls -- a restarted worker re-imports its env module (a second or more on a loaded
+#: 2-core host) while the live workers finish many short episodes (CI was flaky)
+WAIT_S = 60.0
+
+
+def collect_until(pool: EnvPool, pol, n_envs: int, each: int,
+                  episodes: list[Episode] | None = None) -> list[Episode]:
+    """``episodes`` and more collect calls until every env has ``each`` episodes (or
+    ``WAIT_S`` passed: the caller's assertions then say what is missing)."""
+    episodes = list(episodes or [])
+    deadline = time.monotonic() + WAIT_S
+    while min(map(len, by_env(episodes, n_envs))) < each and time.monotonic() < deadline:
+        episodes += pool.collect(pol, 25, timeout=30)
+    return episodes
+
+
 def until_two_each(pool: EnvPool, episodes: list[Episode], n_envs: int) -> list[Episode]:
     """More collect calls until every env has two episodes: the async pool serves
-    whichever env is ready, so on a slow host one env may lag (CI was flaky)."""
-    for _ in range(50):
-        if min(map(len, by_env(episodes, n_envs))) >= 2:
-            break
-        episodes = episodes + pool.collect(policy, 25, timeout=30)
-    return episodes
+    whichever env is ready, so on a slow host one env may lag."""
+    return collect_until(pool, policy, n_envs, 2, episodes)
 
 
 def test_async_and_sync_twins_match_sequential_runs():

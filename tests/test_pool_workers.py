@@ -14,6 +14,7 @@ from tests.test_pool import (
     SEED,
     by_env,
     check_second_lives,
+    collect_until,
     complete,
     counting_env,
     first_episodes,
@@ -46,16 +47,6 @@ class Failing:
         if np.any(obs[:, 1] >= 1):
             raise ValueError("boom in the policy")
         return policy(obs)
-
-
-def collect_until(pool: EnvPool, pol, n_envs: int, each: int) -> list:
-    """Collect calls until every env has ``each`` episodes."""
-    episodes = []
-    for _ in range(100):
-        episodes += pool.collect(pol, 25, timeout=30)
-        if min(map(len, by_env(episodes, n_envs))) >= each:
-            break
-    return episodes
 
 
 def test_workers_acting_matches_sequential_runs():
