@@ -10,18 +10,10 @@ from rich.progress import BarColumn, MofNCompleteColumn, Progress, TextColumn, T
 from rich.table import Table
 
 from kicklab.errors import KicklabError
-from kicklab.render import (
-    CAMERAS,
-    FPS,
-    EpisodeRecorder,
-    FrameWriter,
-    Renderer,
-    VideoWriter,
-    check_frames_dir,
-    check_size,
-    check_writable,
-)
+from kicklab.outputs import CAMERAS, check_frames_dir, check_size, check_writable
 from kicklab.robot import ROBOTS, get_robot
+
+TASKS = ("straight", "multidir")
 
 
 class SizeType(click.ParamType):
@@ -42,20 +34,25 @@ class SizeType(click.ParamType):
             self.fail(str(e), param, ctx)
 
 
-def _results_table(rows: list[tuple[int, object]]) -> Table:
-    table = Table("episode", "seed", "distance m", "direction deg", "fell", "stable cycles",
-                  "reward", title="kick outcome")
+def _results_table(rows: list[tuple[int, object]], multidir: bool) -> Table:
+    table = Table("episode", "seed", *(("desired deg", "desired m") if multidir else ()),
+                  "distance m", "direction deg", "fell", "stable cycles", "reward",
+                  title="kick outcome")
     for i, (seed, r) in enumerate(rows, 1):
-        table.add_row(str(i), str(seed), f"{r.distance:.2f}", f"{r.direction_deg:+.1f}",
-                      "yes" if r.fell else "no", str(r.stable_cycles), f"{r.reward:.3f}")
+        desired = (f"{r.desired_direction_deg:+.1f}", f"{r.desired_distance:.2f}")
+        table.add_row(str(i), str(seed), *(desired if multidir else ()), f"{r.distance:.2f}",
+                      f"{r.direction_deg:+.1f}", "yes" if r.fell else "no",
+                      str(r.stable_cycles), f"{r.reward:.3f}")
     return table
 
 
-def _record(env, kick, seeds: list[int], renderer: Renderer, sinks, progress: Progress):
+def _record(env, kick, seeds: list[int], renderer, sinks, progress: Progress):
     """Run one episode per seed, sending every rendered frame to every sink."""
     from kicklab.episodes import run_episode  # heavy (env, physics); only when rendering
+    from kicklab.render import EpisodeRecorder
 
     bar = progress.add_task("starting", total=len(seeds))
+    target = env.desired_target if env.task.name == "multidir" else None
 
     def sink(frame) -> None:  # reads the loop's current ``i`` and ``rec``
         for s in sinks:
@@ -64,12 +61,28 @@ def _record(env, kick, seeds: list[int], renderer: Renderer, sinks, progress: Pr
 
     results = []
     for i, seed in enumerate(seeds, 1):
-        rec = EpisodeRecorder(renderer, sink, title=f"episode {i}/{len(seeds)}  seed {seed}")
+        rec = EpisodeRecorder(renderer, sink, title=f"episode {i}/{len(seeds)}  seed {seed}",
+                              target=target)
         result = run_episode(env, kick, seed, on_cycle=rec.on_cycle)
         rec.finish(result, origin=env.scenario.ball_start)
         results.append((seed, result))
         progress.advance(bar)
     return results
+
+
+def _task_for(kick, ref: str, task: str | None) -> str:
+    """The task to play ``kick`` in: its own unless ``--task`` says; a multi-directional
+    kick in the straight task is refused (it would be asked for 20 m, past its range)."""
+    from kicklab.kicks import kick_task
+
+    own = kick_task(kick)
+    if task is None:
+        return own
+    if own == "multidir" and task == "straight":
+        raise KicklabError(f"kick {ref!r} is multi-directional: the straight task "
+                           "would ask it for 20 m at 0 deg, outside what it was trained "
+                           "for; render it with --task multidir (the default for it)")
+    return task
 
 
 @click.command("render")
@@ -78,8 +91,9 @@ def _record(env, kick, seeds: list[int], renderer: Renderer, sinks, progress: Pr
               help="Bundled kick name or path to a kick file.")
 @click.option("--robot", default="naotoe", show_default=True,
               help=f"Robot model: {' | '.join(ROBOTS)}.")
-@click.option("--task", default="straight", show_default=True,
-              help="Kick task: straight | multidir.")
+@click.option("--task", type=click.Choice(TASKS), default=None,
+              help="Kick task (default: the kick's own). A straight kick in the multidir "
+                   "task kicks straight at random desired targets.")
 @click.option("--seed", type=click.IntRange(min=0), default=0, show_default=True,
               help="Seed of the first episode; episode k uses seed + k - 1.")
 @click.option("--episodes", type=click.IntRange(min=1), default=1, show_default=True,
@@ -93,7 +107,7 @@ def _record(env, kick, seeds: list[int], renderer: Renderer, sinks, progress: Pr
 @click.option("--trust", is_flag=True,
               help="Allow a kick file that needs unpickling (an SB3 .zip); only for files "
                    "you trust.")
-def command(out: Path, kick_ref: str, robot: str, task: str, seed: int, episodes: int,
+def command(out: Path, kick_ref: str, robot: str, task: str | None, seed: int, episodes: int,
             size: tuple[int, int], camera: str, frames_dir: Path | None, trust: bool) -> None:
     """Render episodes of a kick to OUT (an .mp4 video, 50 frames per second)."""
     check_writable(out, ".mp4")
@@ -102,8 +116,10 @@ def command(out: Path, kick_ref: str, robot: str, task: str, seed: int, episodes
     get_robot(robot)
     from kicklab.env import make_env  # heavy imports only once the input is checked
     from kicklab.kicks import load_kick
+    from kicklab.render import FPS, FrameWriter, Renderer, VideoWriter
 
     kick = load_kick(kick_ref, robot, trust=trust)
+    task = _task_for(kick, kick_ref, task)
     env = make_env(robot, task, with_field=True)
     console = Console()
     try:
@@ -116,6 +132,6 @@ def command(out: Path, kick_ref: str, robot: str, task: str, seed: int, episodes
                               progress)
     finally:
         env.close()
-    console.print(_results_table(results))
+    console.print(_results_table(results, task == "multidir"))
     console.print(f"wrote {out} ({video.frames} frames, {size[0]}x{size[1]}, {FPS} fps)"
                   + (f" and PNGs in {frames_dir}" if frames_dir is not None else ""))

@@ -18,10 +18,20 @@ DEFAULT_PROFILES = {("naotoe", "straight"): "straight", ("naotoe", "multidir"): 
                     ("nao", "straight"): "nao-straight", ("nao", "multidir"): "nao-multidir"}
 
 
-def _view(stats, eta: float, started: float, name: str) -> Table:
+def _pool_text(profile) -> str:
+    """How the pool spreads its envs, e.g. "3 envs on 2 workers (2 + 1)"."""
+    from kicklab.pool import split_envs
+
+    sizes = [len(group) for group in split_envs(profile.envs, profile.workers)]
+    spread = f" ({' + '.join(map(str, sizes))})" if len(set(sizes)) > 1 else ""
+    return f"{profile.envs} envs on {profile.workers} workers{spread}, {profile.acting} acting"
+
+
+def _view(stats, eta: float, started: float, name: str, pool: str) -> Table:
     table = Table(title=f"kicklab train: {name}", show_header=False, min_width=48)
     table.add_column("measure", style="bold")
     table.add_column("value", justify="right")
+    table.add_row("pool", pool)
     if stats is None:
         table.add_row("status", "collecting the first rollout")
     else:
@@ -90,9 +100,13 @@ def _open_run(resume, profile, multi_dir, robot, name, runs_dir, overrides, sett
         if locked:
             raise KicklabError(f"--resume: --set {locked[0]} is fixed by the run; --set may "
                                f"change {', '.join(RESUMABLE)}")
+        from kicklab.training import check_budget_left
+
         run = RunFolder.open(resume)
+        resumed = run.profile().with_overrides(**settings, **given)
+        check_budget_left(run, resumed)
         if given or settings:
-            run.update_profile(run.profile().with_overrides(**settings, **given))
+            run.update_profile(resumed)
         run.record_command(command)
         return run
     given = {k: v for k, v in overrides.items() if v is not None}  # flags win over --set
@@ -143,11 +157,11 @@ def command(profile, multi_dir, robot, envs, workers, steps, hours, seed, name, 
     from kicklab.training import train_run
 
     console = Console()
-    started, name = time.monotonic(), run.path.name
-    with Live(Group(Spinner("dots"), _view(None, 0, started, name)), console=console,
+    started, name, pool = time.monotonic(), run.path.name, _pool_text(run.profile())
+    with Live(Group(Spinner("dots"), _view(None, 0, started, name, pool)), console=console,
               refresh_per_second=2, transient=False) as live:
         def on_update(stats, eta):
-            live.update(_view(stats, eta, started, name))
+            live.update(_view(stats, eta, started, name, pool))
 
         result = train_run(run, on_update)
     what = "stopped" if result.interrupted else "finished"

@@ -26,7 +26,8 @@ import math
 from dataclasses import dataclass
 
 import numpy as np
-import pybullet
+
+from kicklab.bullet import pybullet
 
 # Collision groups: a pair collides if (group_a & mask_b) and (group_b & mask_a).
 ROBOT, BALL, GROUND_ROBOT, GROUND_BALL, GOALS = 1, 2, 4, 8, 16

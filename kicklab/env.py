@@ -95,6 +95,12 @@ class KickEnv(gym.Env):
         self._desired = (0.0, 0.0)
         self._done = True
 
+    def desired_target(self) -> tuple[float, float, float, float]:
+        """(ball start x, y in the world, desired direction deg, desired distance m) of the
+        episode: where the multi-directional task asks the ball to go."""
+        x0, y0 = (float(v) for v in self.scenario.ball_start)
+        return x0, y0, math.degrees(self._desired[0]), float(self._desired[1])
+
     # --- gymnasium API -----------------------------------------------------------------
     def reset(self, *, seed: int | None = None, options: dict | None = None):
         """Run the scenario to the trigger; the first learning observation and info."""
@@ -190,19 +196,6 @@ class KickEnv(gym.Env):
         return multidir_terms(tuple(end), *self._desired, stable)
 
 
-ENV_IDS = {f"kicklab/{r}-{t}-v0": (robot, task)
-           for r, robot in (("NAOToe", "naotoe"), ("NAO", "nao"))
-           for t, task in (("Straight", "straight"), ("MultiDir", "multidir"))}
-
-
-def register_envs() -> None:
-    """Register the gymnasium ids kicklab/{NAOToe,NAO}-{Straight,MultiDir}-v0."""
-    for env_id, (robot, task) in ENV_IDS.items():
-        if env_id not in gym.registry:
-            gym.register(env_id, entry_point="kicklab.env:KickEnv",
-                         kwargs={"robot": robot, "task": task})
-
-
 def make_env(robot: str = "naotoe", task: str = "straight", with_field: bool = False,
              base_kick: str | None = None, **kwargs) -> gym.Env:
     """A KickEnv; unknown robot or task names raise KicklabError listing the valid ones.
@@ -222,5 +215,3 @@ def with_scenario(params: ScenarioParams | None = None, **changes) -> ScenarioPa
     """ScenarioParams with some fields changed (e.g. ``start_x=(-0.2, -0.2)``)."""
     return replace(params or ScenarioParams(), **changes)
 
-
-register_envs()

@@ -9,27 +9,52 @@ import matplotlib
 matplotlib.use("Agg")
 import matplotlib.pyplot as plt  # noqa: E402
 
+#: (largest value shown in this unit, divisor, axis label), smallest unit first
+TIME_UNITS = ((120.0, 1.0, "wall time (s)"), (7200.0, 60.0, "wall time (min)"),
+              (float("inf"), 3600.0, "wall time (h)"))
+STEP_UNITS = ((2e4, 1.0, "steps"), (2e6, 1e3, "steps (thousands)"),
+              (float("inf"), 1e6, "steps (millions)"))
+
+
+def scaled_axis(values: list[float], units=TIME_UNITS) -> tuple[list[float], str]:
+    """``values`` in the unit of ``units`` that reads best for their range, and the axis
+    label: a 5-minute run is not a strip of ticks at 0.00-0.08 h."""
+    largest = max(values, default=0.0)
+    _, divisor, label = next(u for u in units if largest <= u[0])
+    return [v / divisor for v in values], label
+
 
 def training_curve(rows: list[dict[str, float]], path: str | Path, title: str = "") -> None:
     """Mean reward, kick distance and falls per update, against wall time and against steps."""
-    hours = [r["wall_s"] / 3600.0 for r in rows]
-    steps = [r["steps"] / 1e6 for r in rows]
+    times = scaled_axis([r["wall_s"] for r in rows], TIME_UNITS)
+    steps = scaled_axis([r["steps"] for r in rows], STEP_UNITS)
     fig, axes = plt.subplots(2, 2, figsize=(10, 6), sharey="row")
-    for col, (x, label) in enumerate(((hours, "wall time (h)"), (steps, "steps (millions)"))):
-        top, bottom = axes[0][col], axes[1][col]
-        top.plot(x, [r["mean_reward"] for r in rows], color="tab:blue")
-        top.set_ylabel("mean episode reward" if col == 0 else "")
-        bottom.plot(x, [r["mean_distance"] for r in rows], color="tab:green", label="distance")
-        bottom.set_ylabel("mean kick distance (m)" if col == 0 else "")
-        bottom.set_xlabel(label)
-        falls = bottom.twinx()
-        falls.plot(x, [r["falls_per_100"] for r in rows], color="tab:red", alpha=0.5)
-        falls.set_ylim(0, 100)
-        if col == 1:
-            falls.set_ylabel("falls per 100 (red)")
-        for ax in (top, bottom):
-            ax.grid(alpha=0.3)
+    for col, (x, label) in enumerate((times, steps)):
+        _panels(axes[0][col], axes[1][col], x, rows, first=col == 0)
+        axes[1][col].set_xlabel(label)
     fig.suptitle(title)
     fig.tight_layout()
     fig.savefig(path, format="png", dpi=90)
     plt.close(fig)
+
+
+def _panels(top, bottom, x: list[float], rows: list[dict[str, float]], first: bool) -> None:
+    """Reward above; distance and (right axis) falls below, each panel with its legend."""
+    marker = "o" if len(x) < 20 else None  # a short run's few points stay visible
+    top.plot(x, [r["mean_reward"] for r in rows], color="tab:blue", marker=marker,
+             label="mean episode reward")
+    distance, = bottom.plot(x, [r["mean_distance"] for r in rows], color="tab:green",
+                            marker=marker, label="mean kick distance (m)")
+    falls_ax = bottom.twinx()
+    falls, = falls_ax.plot(x, [r["falls_per_100"] for r in rows], color="tab:red", alpha=0.6,
+                           marker=marker, label="falls per 100 (right axis)")
+    falls_ax.set_ylim(0, 100)
+    if first:
+        top.set_ylabel("mean episode reward")
+        bottom.set_ylabel("mean kick distance (m)")
+    else:
+        falls_ax.set_ylabel("falls per 100")
+    top.legend(loc="lower right", fontsize=8)
+    bottom.legend(handles=[distance, falls], loc="upper left", fontsize=8)
+    for ax in (top, bottom):
+        ax.grid(alpha=0.3)

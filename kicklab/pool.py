@@ -77,6 +77,9 @@ NOISE_KEY = 7_919
 #: a restarted worker's env i resets first with seed + i + RESTART_SEED_STRIDE * restarts
 RESTART_SEED_STRIDE = 1_000_003
 CLOSE_JOIN_S = 2.0
+#: how many times in a row a restarted worker may die before its envs are built before the
+#: pool gives up (a first start that dies is not retried: its env_fn is broken)
+MAX_RESTART_TRIES = 3
 #: longest wait between two ``stop()`` checks of ``collect``
 POLL_S = 0.2
 _PIPE_ERRORS = (EOFError, OSError)
@@ -403,14 +406,19 @@ class EnvPool:
 
     Env i resets first with seed ``seed + i`` and unseeded afterwards, so its episodes
     depend only on (seed, i) and the policy. A worker that dies is restarted with fresh
-    envs (their episodes in flight are dropped and counted); an env that raises
-    re-raises here as ``PoolWorkerError``. Use as a context manager or call ``close``.
+    envs (their episodes in flight are dropped and counted); a restart that dies before
+    its envs are built is tried again, up to ``MAX_RESTART_TRIES`` times in a row. An env
+    that raises, or a worker that cannot be restarted, raises ``PoolWorkerError``.
+    ``on_event(text)`` hears of every worker death and restart, with its cause.  Use as a
+    context manager or call ``close``.
     """
 
     def __init__(self, env_fn: EnvFn, n_envs: int, workers: int, seed: int = 0,
                  mode: str = "async", start_method: str = "forkserver",
-                 acting: str = "learner", noise_hold: float = 0.0) -> None:
+                 acting: str = "learner", noise_hold: float = 0.0,
+                 on_event: Callable[[str], None] | None = None) -> None:
         _check_args(n_envs, workers, mode, start_method, acting, noise_hold)
+        self.on_event = on_event
         self.env_fn, self.n_envs, self.workers = env_fn, n_envs, workers
         self.seed, self.mode, self.acting, self.noise_hold = seed, mode, acting, noise_hold
         self._policy: WorkerPolicy | None = None  # acting="workers": the policy running
@@ -427,6 +435,7 @@ class EnvPool:
         self._conns: list[Connection | None] = [None] * workers
         self._ready = [False] * workers
         self._restart_counts = [0] * workers
+        self._failed_tries = [0] * workers  # restarts in a row that died before "ready"
         self._waiting: dict[int, None] = {}  # env ids in WAITING_ACTION, in arrival order
         self._done: deque[Episode] = deque()
         self._handlers = {"ready": self._on_ready, "steps": self._on_steps,
@@ -636,6 +645,10 @@ class EnvPool:
 
     def _on_ready(self, w: int, observation_space: gym.Space, action_space: gym.Space) -> None:
         self._ready[w] = True
+        if self._restart_counts[w]:
+            self._report(f"worker {w} (envs {self.groups[w]}) restarted "
+                         f"(restart {self._restart_counts[w]}, pid {self._procs[w].pid})")
+        self._failed_tries[w] = 0
         if self.observation_space is None and w == 0:
             self.observation_space, self.action_space = observation_space, action_space
         if self._policy is not None:  # a worker restarted while the others collect
@@ -696,21 +709,44 @@ class EnvPool:
         self._procs[w], self._conns[w], self._ready[w] = proc, conn, False
 
     def _on_dead(self, w: int) -> None:
-        """Worker w's pipe broke: restart it, unless it never got its envs built."""
+        """Worker w's pipe broke: restart it (again, if it died restarting), unless it never
+        got its envs built on its first start or has died ``MAX_RESTART_TRIES`` restarts in
+        a row."""
         if self._closed:
             return
-        if not self._ready[w]:
-            self._stop_process(w, CLOSE_JOIN_S)
-            code = self._procs[w].exitcode
-            self.close()
-            raise PoolWorkerError(f"pool worker {w} (envs {self.groups[w]}) died before its "
-                                  f"envs were built (exit code {code})")
         self._stop_process(w, CLOSE_JOIN_S)
+        cause, where = _exit_cause(self._procs[w].exitcode), f"worker {w} (envs {self.groups[w]})"
+        if not self._ready[w]:
+            self._on_dead_starting(w, where, cause)
+            return
         self.restarts += 1
         self._restart_counts[w] += 1
+        dropped = [slot.env_id for slot in map(self._slots.__getitem__, self.groups[w])
+                   if slot.state is not EnvState.RESETTING]
+        self._report(f"{where} died ({cause}); restarting it, its episodes in flight "
+                     f"(envs {dropped}) dropped")
         for env_id in self.groups[w]:
             self._drop(self._slots[env_id])
         self._start(w)
+
+    def _on_dead_starting(self, w: int, where: str, cause: str) -> None:
+        """Worker w died before its envs were built: retry a restart, or give up."""
+        if self._restart_counts[w] == 0:
+            self.close()
+            raise PoolWorkerError(f"pool {where} died before its envs were built ({cause})")
+        self._failed_tries[w] += 1
+        if self._failed_tries[w] >= MAX_RESTART_TRIES:
+            self.close()
+            raise PoolWorkerError(f"pool {where} could not be restarted: it died "
+                                  f"{self._failed_tries[w]} times in a row before its envs "
+                                  f"were built (last: {cause})")
+        self._report(f"{where} died while restarting ({cause}); trying again "
+                     f"({self._failed_tries[w] + 1} of {MAX_RESTART_TRIES})")
+        self._start(w)
+
+    def _report(self, text: str) -> None:
+        if self.on_event is not None:
+            self.on_event(text)
 
     def _drop(self, slot: _Slot) -> None:
         """Forget the env's episode in flight (counted if it had started; with
@@ -732,6 +768,17 @@ class EnvPool:
         if conn is not None and not conn.closed:
             self._selector.unregister(conn)
             conn.close()
+
+
+def _exit_cause(code: int | None) -> str:
+    """How a worker process ended, in words."""
+    if code is None:
+        return "still running, killed"
+    if code < 0:
+        with contextlib.suppress(ValueError):
+            return f"killed by signal {-code} ({signal.Signals(-code).name})"
+        return f"killed by signal {-code}"
+    return f"exit code {code}"
 
 
 def _send_quietly(conn: Connection | None, message: tuple) -> None:

@@ -20,22 +20,25 @@ from types import TracebackType
 
 import cv2
 import numpy as np
-import pybullet
 
+from kicklab.bullet import pybullet
 from kicklab.errors import KicklabError
-from kicklab.world import CYCLE, World
+from kicklab.outputs import (  # noqa: F401  (re-exported: the checks are render's too)
+    CAMERAS,
+    FPS,
+    MAX_SIZE,
+    MIN_SIZE,
+    check_frames_dir,
+    check_size,
+    check_writable,
+    user_file_mode,
+)
+from kicklab.world import World
 
-#: Frames per second of a real-time video: one frame per 20 ms cycle.
-FPS = round(1.0 / CYCLE)
-MIN_SIZE, MAX_SIZE = 32, 4096
-#: Camera name -> unit direction from the target to the eye (robot faces +x).
-CAMERAS: dict[str, tuple[float, float, float]] = {
-    "follow": (-0.55, -0.70, 0.45),
-    "side": (0.0, -0.96, 0.28),
-    "top": (0.0, 0.0, 1.0),
-    "behind": (-0.90, 0.0, 0.43),
-}
 _WHITE, _YELLOW, _RED, _CYAN = (255, 255, 255), (255, 220, 0), (255, 60, 60), (0, 220, 255)
+_MAGENTA = (255, 60, 255)
+#: radius of the ring drawn around a multi-directional kick's desired ball end, m
+TARGET_RING_M = 0.5
 
 
 @dataclass(frozen=True)
@@ -52,20 +55,11 @@ class Overlay:
     fell: bool | None = None  #: the robot fell (shown only when True)
     title: str = ""  #: free text in the top-right corner, e.g. "episode 1/3"
     ball_ring: bool = True  #: circle the ball, which is small and white on white lines
+    #: the desired kick (x0, y0, direction deg, distance m) of a multi-directional task,
+    #: drawn as an arrow from the ball's start and a ring of ``TARGET_RING_M`` at its end
+    target: Sequence[float] | None = None
 
 
-def check_size(size: tuple[int, int]) -> tuple[int, int]:
-    """Return ``size`` if it is a valid (width, height) for frames and videos, else raise."""
-    w, h = size
-    for name, v in (("width", w), ("height", h)):
-        if not MIN_SIZE <= v <= MAX_SIZE:
-            raise KicklabError(f"frame {name} {v} is out of range {MIN_SIZE}..{MAX_SIZE}")
-        if v % 2:
-            raise KicklabError(f"frame {name} {v} must be even (mp4v needs even sizes)")
-    return w, h
-
-
-@dataclass
 class _Camera:
     """Smoothed camera state: look-at target and distance."""
 
@@ -106,19 +100,17 @@ class Renderer:
         self._cam = _Camera()
 
     # --- camera -------------------------------------------------------------------
-    def _focus(self, extra: Sequence[float] | None) -> tuple[np.ndarray, float]:
-        """Target (midpoint of torso and ball, and ball end if given) and its spread."""
+    def _focus(self, extra: Sequence[Sequence[float]]) -> tuple[np.ndarray, float]:
+        """Target (midpoint of torso, ball and the ``extra`` ground points) and its spread."""
         torso = self.world.torso_pose()[0]
         ball = self.world.ball_state()[0]
-        points = [torso[:2], ball[:2]]
-        if extra is not None:
-            points.append(np.asarray(extra, dtype=float)[:2])
+        points = [torso[:2], ball[:2], *(np.asarray(p, dtype=float)[:2] for p in extra)]
         pts = np.array(points)
         lo, hi = pts.min(axis=0), pts.max(axis=0)
         centre = np.append((lo + hi) / 2, 0.2)
         return centre, float(np.linalg.norm(hi - lo))
 
-    def _update_camera(self, extra: Sequence[float] | None) -> None:
+    def _update_camera(self, extra: Sequence[Sequence[float]]) -> None:
         target, spread = self._focus(extra)
         distance = 1.2 + 0.45 * spread / math.tan(math.radians(self.fov_deg / 2))
         cam, a = self._cam, self.smoothing
@@ -149,7 +141,7 @@ class Renderer:
     def frame(self, overlay: Overlay | None = None) -> np.ndarray:
         """Render the world now, draw ``overlay`` on it, return RGB uint8 (h, w, 3)."""
         overlay = overlay or Overlay()
-        self._update_camera(overlay.ball_end)
+        self._update_camera(_outcome_points(overlay))
         w, h = self.size
         img = self.world.client.getCameraImage(
             w, h, self._cam.view, self._cam.proj, renderer=pybullet.ER_TINY_RENDERER,
@@ -161,6 +153,21 @@ class Renderer:
 
 
 # --- overlays ---------------------------------------------------------------------
+def _target_end(target: Sequence[float]) -> tuple[float, float]:
+    """The desired ball end (x, y) of a target (x0, y0, direction deg, distance m)."""
+    x0, y0, direction, distance = (float(v) for v in target)
+    a = math.radians(direction)
+    return x0 + distance * math.cos(a), y0 + distance * math.sin(a)
+
+
+def _outcome_points(overlay: Overlay) -> list[Sequence[float]]:
+    """Ground points the camera keeps in view besides torso and ball: once the outcome is
+    shown, the ball's end and the desired end."""
+    if overlay.ball_end is None:
+        return []
+    return [overlay.ball_end, *([_target_end(overlay.target)] if overlay.target else [])]
+
+
 def _text(img: np.ndarray, text: str, org: tuple[int, int], color, scale: float) -> None:
     """Text on a translucent dark box, so it reads on grass, lines and sky."""
     font, thick = cv2.FONT_HERSHEY_SIMPLEX, 1 if scale < 0.55 else 2
@@ -210,6 +217,25 @@ def _draw_end(img: np.ndarray, overlay: Overlay, renderer: Renderer, scale: floa
           0.5 * scale)
 
 
+def _draw_target(img: np.ndarray, overlay: Overlay, renderer: Renderer, scale: float) -> None:
+    """The desired kick: an arrow from the ball's start along the desired direction, as
+    long as the desired distance, and a ring around its end."""
+    if overlay.target is None:
+        return
+    x0, y0 = (float(v) for v in overlay.target[:2])
+    tx, ty = _target_end(overlay.target)
+    ring = [(tx + TARGET_RING_M * math.cos(t), ty + TARGET_RING_M * math.sin(t), 0.0)
+            for t in np.linspace(0.0, 2 * math.pi, 49)]
+    pix, front = renderer.project([(x0, y0, 0.0), (tx, ty, 0.0), *ring])
+    thick = max(1, round(2 * scale))
+    if front[0] and front[1]:
+        start, end = (tuple(int(round(v)) for v in pix[i]) for i in (0, 1))
+        cv2.arrowedLine(img, start, end, _MAGENTA, thick, cv2.LINE_AA, tipLength=0.04)
+    pts = np.round(pix[2:][front[2:]]).astype(np.int32)
+    if len(pts) >= 2:
+        cv2.polylines(img, [pts.reshape(-1, 1, 2)], False, _MAGENTA, thick, cv2.LINE_AA)
+
+
 def _draw_labels(img: np.ndarray, overlay: Overlay, scale: float) -> None:
     h, w = img.shape[:2]
     step = round(22 * scale)
@@ -218,6 +244,9 @@ def _draw_labels(img: np.ndarray, overlay: Overlay, scale: float) -> None:
         lines.append((f"cycle {overlay.cycle}", _WHITE))
     if overlay.phase:
         lines.append((f"phase {overlay.phase}", _WHITE))
+    if overlay.target is not None:
+        lines.append((f"desired {overlay.target[2]:+.0f} deg, {overlay.target[3]:.1f} m",
+                      _MAGENTA))
     if overlay.distance is not None:
         lines.append((f"distance {overlay.distance:.2f} m", _CYAN))
     if overlay.fell:
@@ -234,6 +263,7 @@ def draw_overlay(img: np.ndarray, overlay: Overlay, renderer: Renderer) -> None:
     scale = max(0.35, img.shape[0] / 480)
     _draw_track(img, overlay, renderer)
     _draw_ball(img, overlay, renderer, scale)
+    _draw_target(img, overlay, renderer, scale)
     _draw_end(img, overlay, renderer, scale)
     _draw_labels(img, overlay, scale)
 
@@ -251,8 +281,10 @@ class EpisodeRecorder:
     """
 
     def __init__(self, renderer: Renderer, sink: Callable[[np.ndarray], object],
-                 title: str = "", hold: int = FPS) -> None:
+                 title: str = "", hold: int = FPS,
+                 target: Callable[[], Sequence[float]] | None = None) -> None:
         self.renderer, self.sink, self.title, self.hold = renderer, sink, title, hold
+        self.target = target  #: the episode's desired kick, read each frame (multidir)
         self.track: list[np.ndarray] = []
         self.frames = 0
         self.last_cycle = -1
@@ -270,7 +302,10 @@ class EpisodeRecorder:
         self.track.append(np.asarray(info.ball_pos, dtype=float))
         self.last_cycle = info.cycle
         self._emit(Overlay(cycle=info.cycle, phase=info.phase, ball_track=self.track,
-                           title=self.title))
+                           title=self.title, target=self._target()))
+
+    def _target(self) -> Sequence[float] | None:
+        return None if self.target is None else tuple(self.target())
 
     def finish(self, result, origin: Sequence[float] = (0.0, 0.0)) -> None:
         """Append the still frames that show the episode's outcome.
@@ -280,40 +315,12 @@ class EpisodeRecorder:
         end = np.asarray(result.ball_end, dtype=float)[:2] + np.asarray(origin, dtype=float)
         overlay = Overlay(cycle=max(self.last_cycle, 0), phase="result", ball_track=self.track,
                           ball_end=tuple(end), distance=float(result.distance),
-                          fell=bool(result.fell), title=self.title)
+                          fell=bool(result.fell), title=self.title, target=self._target())
         for _ in range(self.hold):
             self._emit(overlay)
 
 
 # --- writing ----------------------------------------------------------------------
-def check_writable(path: str | os.PathLike, suffix: str | None = None) -> Path:
-    """Return ``path`` if a file can be created there, else raise a ``KicklabError``."""
-    path = Path(path)
-    if suffix is not None and path.suffix.lower() != suffix:
-        raise KicklabError(f"output {str(path)!r} must end in {suffix}")
-    if path.is_dir():
-        raise KicklabError(f"output {str(path)!r} is a directory")
-    parent = path.parent if str(path.parent) else Path(".")
-    if not parent.is_dir():
-        raise KicklabError(f"directory {str(parent)!r} of output {str(path)!r} does not exist")
-    if not os.access(parent, os.W_OK | os.X_OK) or (path.exists() and not os.access(path, os.W_OK)):
-        raise KicklabError(f"cannot write {str(path)!r}: permission denied")
-    return path
-
-
-def check_frames_dir(directory: str | os.PathLike) -> Path:
-    """Return ``directory`` if PNG frames can be written into it (created if missing)."""
-    directory = Path(directory)
-    if directory.exists() and not directory.is_dir():
-        raise KicklabError(f"frames directory {str(directory)!r} is a file")
-    probe = directory
-    while not probe.exists():
-        probe = probe.parent
-    if not probe.is_dir() or not os.access(probe, os.W_OK | os.X_OK):
-        raise KicklabError(f"cannot write frames into {str(directory)!r}: permission denied")
-    return directory
-
-
 class VideoWriter:
     """An ``mp4v`` video written to a temp file and renamed onto ``path`` on success.
 
@@ -331,8 +338,12 @@ class VideoWriter:
 
     def _open(self, size: tuple[int, int]) -> None:
         check_size(size)
-        fd, name = tempfile.mkstemp(prefix=f".{self.path.stem}.", suffix=".part.mp4",
-                                    dir=self.path.parent if str(self.path.parent) else ".")
+        try:
+            fd, name = tempfile.mkstemp(prefix=f".{self.path.stem}.", suffix=".part.mp4",
+                                        dir=self.path.parent if str(self.path.parent) else ".")
+        except OSError as e:
+            raise KicklabError(f"cannot write {str(self.path)!r}: "
+                               f"{(e.strerror or str(e)).lower()}") from None
         os.close(fd)
         self._tmp, self._size = Path(name), size
         self._writer = cv2.VideoWriter(name, cv2.VideoWriter_fourcc(*"mp4v"), self.fps, size)
@@ -359,6 +370,7 @@ class VideoWriter:
             return
         self._writer.release()
         self._writer = None
+        os.chmod(self._tmp, user_file_mode())  # mkstemp made it 0o600
         os.replace(self._tmp, self.path)
         self._tmp = None
 

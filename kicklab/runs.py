@@ -72,7 +72,7 @@ class RunFolder:
 
         ``trust`` lets ``profile.init`` be a kick file that needs unpickling (an SB3 zip).
         """
-        run = cls(Path(root) / name)
+        run = cls(Path(root) / check_run_name(name))
         run.trust = trust
         if profile.init:
             _, meta = check_init(profile, trust)
@@ -94,13 +94,19 @@ class RunFolder:
 
     @classmethod
     def open(cls, path: str | Path) -> RunFolder:
-        """An existing run folder; anything else is an error naming what is missing."""
+        """An existing run folder with a checkpoint; anything else is an error naming what
+        is missing (a run that ended before its first checkpoint cannot be resumed)."""
         run = cls(path)
         if not run.path.is_dir():
             raise KicklabError(f"--resume {path}: no such folder")
         missing = [f for f in RUN_FILES if not (run.path / f).is_file()]
         if missing:
             raise KicklabError(f"--resume {path}: not a kicklab run (missing {', '.join(missing)})")
+        if not (run.path / CHECKPOINT).is_file():
+            held = ", ".join(sorted(p.name for p in run.path.iterdir() if p.is_file()))
+            raise KicklabError(f"--resume {path}: the run has no checkpoint yet, so there is "
+                               f"nothing to resume (it holds {held}); to start afresh, remove "
+                               f"the folder and run again: {run.command()}")
         return run
 
     def profile(self) -> Profile:
@@ -149,11 +155,24 @@ class RunFolder:
             return None
         try:
             blob = torch.load(path, weights_only=True)
-        except Exception as e:  # a corrupt file: say so instead of a traceback
-            raise KicklabError(f"checkpoint {path} is unreadable: {e}") from None
-        c = blob["counters"]
-        return Checkpoint(int(c["update"]), int(c["steps"]), int(c["episodes"]),
-                          float(c["wall_s"]), blob)
+            c = blob["counters"]
+            return Checkpoint(int(c["update"]), int(c["steps"]), int(c["episodes"]),
+                              float(c["wall_s"]), blob)
+        except Exception:  # a corrupt file: say so, and what is left, instead of a traceback
+            intact = ", ".join(str(p) for p in self.intact_kicks()) or "none"
+            raise KicklabError(f"checkpoint {path} is corrupt and cannot be resumed; intact "
+                               f"kick files of the run: {intact}") from None
+
+    def intact_kicks(self) -> list[Path]:
+        """The run's kick files that load (``kick.kick``, then the kept ones)."""
+        intact = []
+        for path in [self.kick_path, *self.kept_kicks()]:
+            try:
+                read_kick_file(path)
+            except (KicklabError, OSError):
+                continue
+            intact.append(path)
+        return intact
 
     def start_state(self, model, norm, ckpt: Checkpoint | None, log: logging.Logger) -> Checkpoint:
         """Load a checkpoint (resume) or the profile's init kick into the model; the counters."""
@@ -331,6 +350,17 @@ class RunFolder:
         if rows:
             atomic.write_with(self.path / "curve.png",
                               lambda tmp: training_curve(rows, tmp, title=self.path.name))
+
+
+def check_run_name(name: str) -> str:
+    """``name`` if it is one folder name (the run's folder inside ``--runs-dir``), else a
+    ``KicklabError``."""
+    bad = not name or name in (".", "..") or name != name.strip() or any(
+        sep in name for sep in ("/", "\\", os.sep, os.altsep or "/")) or "\0" in name
+    if bad:
+        raise KicklabError(f"--name {name!r}: a run name is one folder name, without '/', "
+                           "'\\' or surrounding spaces, and not '.' or '..'")
+    return name
 
 
 def open_task_inputs(model, norm, profile: Profile) -> None:

@@ -19,13 +19,18 @@ update; that rollout's early transitions come from the policy one update behind
 ``EnvPool.collect``'s ``latest``).  Such a rollout is
 *decoupled* before the update (``decouple_behaviour``): PPO's clip and
 ``target_kl`` are centred on the current policy, and each advantage is weighted
-by the current over the behaviour policy's probability.  (Until stop 22 the
-rollout kept the older policy's log-probabilities as PPO's centre, which the
-current policy was already ~target_kl away from, and learning stalled;
-BENCHMARKS.md.)  Episodes still in flight when a rollout is complete continue
-into the next one, keeping their log-probabilities.  Values are recomputed with
-the current value net before the advantages.  Every update logs
+by the current over the behaviour policy's probability.  (Keeping the older
+policy's log-probabilities as PPO's centre, which the current policy is already
+~target_kl away from, stalled learning; BENCHMARKS.md.)  Episodes still in
+flight when a rollout is complete continue into the next one, keeping their
+log-probabilities.  Values are recomputed with the current value net before the
+advantages.  Every update logs
 ``behaviour_kl``, an estimate of KL(behaviour || current) over its rollout.
+
+The first checkpoint is written after the first update, so a run that crashes early can be
+resumed.  Every worker death and restart goes to ``train.log`` with its cause; a pool that
+cannot go on (an env that raises, a worker that cannot be restarted) ends the run with the
+checkpoint and the kick saved, the reason in ``train.log``, and a ``KicklabError``.
 """
 
 from __future__ import annotations
@@ -52,13 +57,14 @@ from stable_baselines3.common.running_mean_std import RunningMeanStd
 from stable_baselines3.common.vec_env import VecEnv
 
 from kicklab.env import make_env
+from kicklab.errors import KicklabError
 from kicklab.kickfile import (  # OBS_*: one normalisation for training and kick files
     OBS_CLIP,
     OBS_EPS,
     policy_state,
 )
 from kicklab.mlp import NumpyMLP, gaussian_log_prob
-from kicklab.pool import CollectStopped, EnvPool, Episode
+from kicklab.pool import CollectStopped, EnvPool, Episode, PoolWorkerError
 from kicklab.profiles import Profile
 from kicklab.runs import Checkpoint, RunFolder
 
@@ -361,14 +367,34 @@ class Budget:
         rate = (steps - self.start_steps) / max(wall_s - self.start_wall, 1e-9)
         return max(0.0, (self.steps - steps) / rate) if rate > 0 else math.inf
 
+    def describe(self, steps: int, wall_s: float) -> str:
+        """What has been spent, in words: "512 of 512 steps" or "2.00 of 2.00 hours"."""
+        if self.hours:
+            return f"{wall_s / 3600.0:.2f} of {self.hours:g} hours"
+        return f"{steps:,} of {self.steps:,} steps"
 
-def open_pool(profile: Profile, seed: int, mode: str = "async") -> EnvPool:
-    """The profile's env pool; the lockstep twin ("sync") always acts in the learner."""
+
+def check_budget_left(run: RunFolder, profile: Profile) -> None:
+    """A ``KicklabError`` if resuming ``run`` under ``profile`` would train nothing: its last
+    checkpoint has spent the budget already."""
+    ckpt = run.latest_checkpoint()
+    budget = Budget(profile, 0, 0.0)
+    if ckpt is not None and budget.done(ckpt.steps, ckpt.wall_s):
+        raise KicklabError(f"--resume {run.path}: the run has spent its budget "
+                           f"({budget.describe(ckpt.steps, ckpt.wall_s)}); give a larger "
+                           "--steps or --hours to go on")
+
+
+def open_pool(profile: Profile, seed: int, mode: str = "async",
+              on_event: Callable[[str], None] | None = None) -> EnvPool:
+    """The profile's env pool; the lockstep twin ("sync") always acts in the learner.
+    ``on_event`` hears of worker deaths and restarts."""
     env_fn = functools.partial(pool_env, profile.env_kwargs())
     if mode == "sync":
-        return EnvPool(env_fn, profile.envs, profile.workers, seed=seed, mode=mode)
+        return EnvPool(env_fn, profile.envs, profile.workers, seed=seed, mode=mode,
+                       on_event=on_event)
     return EnvPool(env_fn, profile.envs, profile.workers, seed=seed, mode=mode,
-                   acting=profile.acting, noise_hold=profile.noise_hold)
+                   acting=profile.acting, noise_hold=profile.noise_hold, on_event=on_event)
 
 
 def train_run(run: RunFolder, on_update: Callable[[UpdateStats, float], None] | None = None,
@@ -384,7 +410,13 @@ def train_run(run: RunFolder, on_update: Callable[[UpdateStats, float], None] | 
     torch.set_num_threads(LEARNER_THREADS)
     ckpt = run.latest_checkpoint()
     pool_seed = profile.seed * 1_000_003 + (ckpt.update if ckpt else 0)
-    with open_pool(profile, pool_seed, pool_mode) as pool, stop_requests() as stop:
+    try:
+        pool = open_pool(profile, pool_seed, pool_mode, on_event=log.warning)
+    except PoolWorkerError as e:
+        log.error("the env pool did not start: %s", e)
+        raise KicklabError(f"the env pool did not start: {_first_line(e)} (details in "
+                           f"{run.path / 'train.log'})") from None
+    with pool, stop_requests() as stop:
         model = build_model(profile, pool.observation_space, pool.action_space, profile.seed)
         norm = Normaliser(pool.observation_space.shape[0], profile.normalize_obs)
         state = run.start_state(model, norm, ckpt, log)
@@ -393,37 +425,27 @@ def train_run(run: RunFolder, on_update: Callable[[UpdateStats, float], None] | 
 
 def _loop(run, profile, pool, model, norm, state: Checkpoint, stop, on_update, log) -> TrainResult:
     budget = Budget(profile, state.steps, state.wall_s)
-    t0, last_ckpt, stats = time.monotonic() - state.wall_s, time.monotonic(), None
+    t0, stats, failure = time.monotonic() - state.wall_s, None, None
+    last_ckpt = -math.inf  # the first update checkpoints at once: an early crash resumes
     finishing = threading.Event()
     actor = Actor(model, norm, lambda: stop() or finishing.is_set())
     # the collector thread sets torch's thread count itself: without that its policy calls ran
     # ~5x slower (258 vs 50 us a forward pass) though torch.get_num_threads() said 1 there
     with ThreadPoolExecutor(1, thread_name_prefix="collect", initializer=torch.set_num_threads,
                             initargs=(LEARNER_THREADS,)) as collector:
-        pending = collector.submit(_timed_collect, pool, actor, profile.rollout_steps)
+        collect = functools.partial(collector.submit, _timed_collect, pool, actor,
+                                    profile.rollout_steps)
+        pending = collect()
         while not budget.done(state.steps, time.monotonic() - t0) and not stop():
             try:
                 episodes, collect_s = pending.result()  # collect
             except Interrupted:
                 break
-            t_update = time.monotonic()
-            norm.update(episodes)
-            buffer = episodes_to_buffer(model, episodes)  # advantages
-            log_ratio = behaviour_log_ratio(model, buffer)
-            state.steps += buffer.buffer_size
-            state.episodes += len(episodes)
-            if profile.collect_during_update:  # this rollout is one update behind; the next
-                decouple_behaviour(buffer, log_ratio)  # starts by the policy before this update
-                pending = collector.submit(_timed_collect, pool, actor, profile.rollout_steps)
-            losses = update(model, buffer, state.steps, profile.steps or state.steps)  # update
-            actor.sync(model, norm)
-            update_s = time.monotonic() - t_update
-            if not profile.collect_during_update:
-                pending = collector.submit(_timed_collect, pool, actor, profile.rollout_steps)
-            state.update += 1
-            state.wall_s = time.monotonic() - t0
-            stats = _stats(state, episodes, pool, losses, buffer.buffer_size, collect_s, update_s,
-                           float(log_ratio.mean()))
+            except PoolWorkerError as e:
+                failure = e
+                break
+            pending, stats = _update_once(state, episodes, collect_s, profile, pool, model,
+                                          norm, actor, collect, t0)
             run.append_metrics(stats)  # log
             log.info("update %d: %s", stats.update, stats.row())
             if on_update:
@@ -432,14 +454,56 @@ def _loop(run, profile, pool, model, norm, state: Checkpoint, stop, on_update, l
                 run.save(model, norm, state, stats)
                 last_ckpt = time.monotonic()
         finishing.set()  # a rollout still being collected is dropped
-        with contextlib.suppress(Interrupted):
+        with contextlib.suppress(Interrupted, PoolWorkerError):
             pending.result()
     state.wall_s = time.monotonic() - t0
     run.save(model, norm, state, stats)
+    if failure is not None:
+        _fail(run, state, failure, log)
     interrupted = stop()
     log.info("%s after %d updates, %d steps", "stopped" if interrupted else "finished",
              state.update, state.steps)
     return TrainResult(run, stats, interrupted)
+
+
+def _update_once(state: Checkpoint, episodes: list[Episode], collect_s: float,
+                 profile: Profile, pool: EnvPool, model: PPO, norm: Normaliser, actor: Actor,
+                 collect: Callable, t0: float):
+    """Advantages and one PPO update on a collected rollout, the next collection started
+    (during the update with ``collect_during_update``, else after it); (pending, stats)."""
+    t_update = time.monotonic()
+    norm.update(episodes)
+    buffer = episodes_to_buffer(model, episodes)  # advantages
+    log_ratio = behaviour_log_ratio(model, buffer)
+    state.steps += buffer.buffer_size
+    state.episodes += len(episodes)
+    pending = None
+    if profile.collect_during_update:  # this rollout is one update behind; the next
+        decouple_behaviour(buffer, log_ratio)  # starts by the policy before this update
+        pending = collect()
+    losses = update(model, buffer, state.steps, profile.steps or state.steps)  # update
+    actor.sync(model, norm)
+    update_s = time.monotonic() - t_update
+    if pending is None:
+        pending = collect()
+    state.update += 1
+    state.wall_s = time.monotonic() - t0
+    return pending, _stats(state, episodes, pool, losses, buffer.buffer_size, collect_s,
+                           update_s, float(log_ratio.mean()))
+
+
+def _fail(run: RunFolder, state: Checkpoint, failure: PoolWorkerError,
+          log: logging.Logger) -> None:
+    """End a run whose pool cannot go on: the reason in train.log, one line for the user."""
+    log.error("training stopped at update %d: the env pool cannot go on: %s",
+              state.update, failure)
+    raise KicklabError(f"training stopped at update {state.update}: {_first_line(failure)}; "
+                       f"checkpoint and kick saved (details in {run.path / 'train.log'}); "
+                       f"go on with --resume {run.path}")
+
+
+def _first_line(error: Exception) -> str:
+    return str(error).strip().splitlines()[0].rstrip(":")
 
 
 def _timed_collect(pool: EnvPool, actor: Actor, min_steps: int) -> tuple[list[Episode], float]:

@@ -11,8 +11,6 @@ import math
 from dataclasses import dataclass, field
 
 import numpy as np
-import pybullet
-from pybullet_utils.bullet_client import BulletClient
 
 from kicklab.ball import (
     BallSpec,
@@ -21,6 +19,7 @@ from kicklab.ball import (
     add_ball_ground,
     bullet_bounce_threshold,
 )
+from kicklab.bullet import c_stdout_silenced, connect, pybullet
 from kicklab.motors import HingeMotors
 from kicklab.paths import urdf_path
 from kicklab.robot import RobotSpec
@@ -73,9 +72,10 @@ class World:
                  with_field: bool = False) -> None:
         self.spec = spec
         self.physics = physics or PhysicsSettings()
-        self.client = BulletClient(connection_mode=pybullet.DIRECT)
+        self.client = connect()
         self._closed = False
-        self._setup_engine()
+        with c_stdout_silenced():  # choosing the solver prints a banner
+            self._setup_engine()
         self.ground = self._add_grounds()
         self.ball = self._add_ball()
         self.robot = self._add_robot()

@@ -6,9 +6,10 @@ import pytest
 from gymnasium.utils.env_checker import check_env as gym_check_env
 from stable_baselines3.common.env_checker import check_env as sb3_check_env
 
-from kicklab.env import ENV_IDS, make_env
+from kicklab.env import make_env
 from kicklab.errors import KicklabError
 from kicklab.layout import ActionMap, obs_fields
+from kicklab.registry import ENV_IDS
 from kicklab.rewards import total
 
 

@@ -215,6 +215,9 @@ def read_keyframe(path: str | Path) -> KeyframeKick:
         raw = tomllib.loads(path.read_text())
     except OSError as exc:
         raise KicklabError(f"cannot read kick file {path}: {exc.strerror}") from None
+    except UnicodeDecodeError:
+        raise KicklabError(f"{path}: not a kick file: a keyframe kick is TOML text, a trained "
+                           "kick a file ending in .kick (or an SB3 .zip)") from None
     except tomllib.TOMLDecodeError as exc:
         raise KicklabError(f"{path.name}: not valid TOML: {exc}") from None
     return keyframe_from_raw(path, raw)
@@ -251,6 +254,11 @@ def bundled_kicks() -> dict[str, Path]:
     """Bundled kick name -> file: keyframe kicks (``.toml``) and trained kicks (``.kick``)."""
     folder = data_path("kicks")
     return {p.stem: p for p in [*sorted(folder.glob("*.toml")), *sorted(folder.glob("*.kick"))]}
+
+
+def kick_task(kick: Kick) -> str:
+    """The task a kick was made for: "multidir" or "straight" (a keyframe kick's)."""
+    return getattr(kick, "meta", {}).get("task") or "straight"
 
 
 def load_kick(ref: str, robot: str | None = None, trust: bool = False) -> Kick:
