@@ -16,6 +16,7 @@ import pytest
 
 from kicklab.errors import KicklabError
 from kicklab.pool import (
+    MAX_RESTART_TRIES,
     RESTART_SEED_STRIDE,
     EnvPool,
     EnvState,
@@ -63,6 +64,18 @@ class CountingEnv(gym.Env):
 
     def _obs(self) -> np.ndarray:
         return np.array([self.env_id, self.t, self.length, self.x], np.float32)
+
+
+def dying_env(env_id: int, marker: str) -> CountingEnv:
+    """Env ``env_id``, unless the file ``marker`` holds a count n > 0: then it writes n - 1
+    there and its process dies at once (exit code 3), as a worker that dies while it is
+    being built."""
+    path = Path(marker)
+    left = int(path.read_text()) if path.exists() else 0
+    if left > 0:
+        path.write_text(str(left - 1))
+        os._exit(3)
+    return counting_env(env_id)
 
 
 def counting_env(env_id: int, fail_env: int = -1, fail_at: str | None = None,
@@ -237,7 +250,8 @@ def test_killed_worker_is_restarted_and_data_stays_complete():
             groups = by_env(episodes, n_envs)
             return sum(len(groups[i]) - first_life(groups[i], i) for i in victims)
 
-        while second_lives() < 3 and len(episodes) < 2000:
+        deadline = time.monotonic() + WAIT_S
+        while second_lives() < 3 and time.monotonic() < deadline:
             episodes += pool.collect(killing_policy, 50, timeout=30)
         stats, pids = pool.stats(), pool.worker_pids()
     assert killed and pids[1] != killed[0] and second_lives() >= 3
@@ -397,3 +411,37 @@ def test_pool_benchmark_refuses_a_residual_init_kick():
     assert r.stderr.strip().splitlines()[-1:] == [  # (pybullet prints its build time first)
         f"error: --init {root / 'kicklab/kicks/ppo.kick'} is a residual kick (its base kick "
         "plays inside the envs); this benchmark takes a plain trained kick"]
+
+
+def _kill_and_restart(marker: Path, deaths: int) -> tuple[list[str], EnvPool]:
+    """Kill worker 1 of a pool whose restarted worker dies ``deaths`` times while it is
+    built; collect until it is back (or the pool gives up); the pool's events."""
+    events: list[str] = []
+    env_fn = functools.partial(dying_env, marker=str(marker))
+    pool = EnvPool(env_fn, 4, 2, seed=SEED, on_event=events.append)
+    episodes = collect_until(pool, policy, 4, 1)
+    marker.write_text(str(deaths))
+    os.kill(pool.worker_pids()[1], signal.SIGKILL)
+    collect_until(pool, policy, 4, 2, episodes)
+    return events, pool
+
+
+def test_restart_that_dies_is_tried_again_and_logged(tmp_path):
+    """A worker that dies while it is restarted is restarted again; every death and the
+    restart reach ``on_event`` with their cause, and the envs run again."""
+    events, pool = _kill_and_restart(tmp_path / "deaths", MAX_RESTART_TRIES - 1)
+    with pool:
+        more = collect_until(pool, policy, 4, 3)
+    assert sum("died while restarting (exit code 3)" in e for e in events) == 2, events
+    assert any("died (killed by signal 9 (SIGKILL))" in e for e in events), events
+    assert any("restarted (restart 1" in e for e in events), events
+    assert min(map(len, by_env(more, 4))) >= 3 and pool.stats()["restarts"] == 1
+
+
+def test_restart_that_keeps_dying_raises_after_bounded_tries(tmp_path):
+    """A worker whose restart dies ``MAX_RESTART_TRIES`` times in a row ends the pool with a
+    ``PoolWorkerError`` that says so; the pool is closed."""
+    with pytest.raises(PoolWorkerError, match=rf"could not be restarted: it died "
+                       rf"{MAX_RESTART_TRIES} times in a row.*exit code 3") as caught:
+        _, pool = _kill_and_restart(tmp_path / "deaths", 10)
+    assert "worker 1" in str(caught.value)

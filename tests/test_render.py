@@ -127,3 +127,34 @@ def test_recorder_gives_one_frame_per_cycle_plus_hold(world):
     rec.finish(SimpleNamespace(ball_end=np.array([2.0, 0.1]), distance=2.0, fell=False))
     assert len(frames) == rec.frames == 7
     assert all(f.shape == (64, 96, 3) for f in frames)
+
+
+def test_multidir_target_is_drawn_where_it_projects(world):
+    """A desired kick's arrow and ring are drawn in magenta at the projected target."""
+    from kicklab.render import TARGET_RING_M
+
+    renderer = Renderer(world, size=(320, 240), camera="top")
+    bare = renderer.frame(Overlay(ball_ring=False))
+    target = (0.0, 0.0, 0.0, 1.0)  # 1 m straight ahead: in view of the top camera
+    drawn = renderer.frame(Overlay(ball_ring=False, target=target))
+    magenta = (drawn[:, :, 0] > 200) & (drawn[:, :, 1] < 120) & (drawn[:, :, 2] > 200)
+    assert magenta.sum() > 50 and not np.array_equal(bare, drawn)
+    ring = [(1.0 + TARGET_RING_M * np.cos(t), TARGET_RING_M * np.sin(t), 0.0)
+            for t in np.linspace(0, 2 * np.pi, 12, endpoint=False)]
+    pix, front = renderer.project(ring)
+    inside = [(int(round(x)), int(round(y))) for (x, y), f in zip(pix, front)
+              if f and 3 <= x < 317 and 3 <= y < 237]
+    assert inside, "no point of the ring is in view"
+    assert all(magenta[y - 3:y + 4, x - 3:x + 4].any() for x, y in inside)
+
+
+def test_video_takes_the_users_umask(tmp_path):
+    """A written video gets 0666 & ~umask, like any file the user creates (not 0600)."""
+    import os
+
+    old = os.umask(0o022)
+    try:
+        write_video(_frames(3), 50, tmp_path / "v.mp4")
+    finally:
+        os.umask(old)
+    assert (tmp_path / "v.mp4").stat().st_mode & 0o777 == 0o644

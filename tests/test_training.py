@@ -2,15 +2,23 @@
 
 from __future__ import annotations
 
+import functools
+import os
+from pathlib import Path
+
+import gymnasium as gym
 import numpy as np
 import pytest
 import torch
 
+from kicklab import training
 from kicklab.env import make_env
+from kicklab.errors import KicklabError
 from kicklab.imitation import clone_into
 from kicklab.kicks import load_kick
-from kicklab.pool import Episode
+from kicklab.pool import EnvPool, Episode
 from kicklab.profiles import load_profile
+from kicklab.runs import RunFolder
 from kicklab.training import MIN_VAR, Normaliser, build_model, episodes_to_buffer
 
 
@@ -237,3 +245,82 @@ def test_decoupling_centres_ppo_on_the_current_policy_and_weights_advantages(env
     weight = np.minimum(np.exp(-log_ratio), MAX_BEHAVIOUR_WEIGHT)
     np.testing.assert_allclose(buf.advantages[:, 0], advantages[:, 0] * weight, rtol=1e-5)
     np.testing.assert_array_equal(buf.returns, returns)
+
+
+class _Breaking(gym.Wrapper):
+    """A kick env that breaks at its ``at``-th step: raises, or (``die``) ends its worker
+    process at once (exit code 3) if the file ``marker`` still holds a count > 0."""
+
+    def __init__(self, env, at: int, die: bool, marker: str | None) -> None:
+        super().__init__(env)
+        self.at, self.die, self.marker, self.steps = at, die, marker, 0
+
+    def step(self, action):
+        self.steps += 1
+        if self.steps == self.at:
+            if not self.die:
+                raise RuntimeError("env broke")
+            path = Path(self.marker)
+            left = int(path.read_text())
+            if left > 0:
+                path.write_text(str(left - 1))
+                os._exit(3)
+        return self.env.step(action)
+
+
+def breaking_env(env_kwargs: dict, at: int, die: bool, marker: str | None, env_id: int):
+    """Pool env ``env_id``: a kick env that breaks at its ``at``-th step (``_Breaking``)."""
+    return _Breaking(make_env(**env_kwargs), at, die, marker)
+
+
+def _run_with_breaking_pool(tmp_path, monkeypatch, at: int, die: bool, marker=None):
+    """A quick run whose pool's envs break at step ``at``; the run folder."""
+    profile = load_profile("quick").with_overrides(steps=768)
+    run = RunFolder.create(tmp_path, "b", profile, "kicklab train --name b")
+
+    def breaking_pool(profile, seed, mode="async", on_event=None):
+        env_fn = functools.partial(breaking_env, profile.env_kwargs(), at, die, marker)
+        return EnvPool(env_fn, profile.envs, profile.workers, seed=seed, acting=profile.acting,
+                       on_event=on_event)
+
+    monkeypatch.setattr(training, "open_pool", breaking_pool)
+    return run
+
+
+def test_pool_that_cannot_go_on_saves_and_ends_with_one_error(tmp_path, monkeypatch):
+    """An env that raises mid-run ends training with the checkpoint and the kick saved, the
+    reason and the worker's traceback in train.log, and a one-line KicklabError."""
+    run = _run_with_breaking_pool(tmp_path, monkeypatch, at=300, die=False)
+    with pytest.raises(KicklabError, match=r"training stopped at update \d+: pool worker \d "
+                       r"failed in env \d; checkpoint and kick saved") as caught:
+        training.train_run(run)
+    assert "\n" not in str(caught.value) and "--resume" in str(caught.value)
+    assert run.latest_checkpoint().update >= 1
+    assert load_kick(str(run.kick_path), "naotoe").robot == "naotoe"
+    log = (run.path / "train.log").read_text()
+    assert "the env pool cannot go on" in log and "RuntimeError: env broke" in log
+
+
+def test_worker_restarts_are_logged_with_their_cause(tmp_path, monkeypatch):
+    """A worker process that dies mid-run is restarted; train.log says which, why, and that
+    it came back, and training finishes its budget."""
+    marker = tmp_path / "deaths"
+    marker.write_text("1")
+    run = _run_with_breaking_pool(tmp_path, monkeypatch, at=40, die=True, marker=str(marker))
+    result = training.train_run(run)
+    log = (run.path / "train.log").read_text()
+    assert not result.interrupted and result.stats.steps >= 768
+    assert "died (exit code 3); restarting it" in log and "restarted (restart 1" in log
+
+
+def test_curve_time_and_step_axes_read_in_the_runs_own_units():
+    """curve.png's axes use seconds / minutes / hours and steps / thousands / millions by the
+    run's length, so a short run's ticks are not all 0.00."""
+    from kicklab.plots import STEP_UNITS, TIME_UNITS, scaled_axis
+
+    assert scaled_axis([3.0, 90.0], TIME_UNITS) == ([3.0, 90.0], "wall time (s)")
+    assert scaled_axis([60.0, 1800.0], TIME_UNITS) == ([1.0, 30.0], "wall time (min)")
+    assert scaled_axis([3600.0, 18000.0], TIME_UNITS)[1] == "wall time (h)"
+    assert scaled_axis([128.0, 512.0], STEP_UNITS) == ([128.0, 512.0], "steps")
+    assert scaled_axis([5e4, 1.5e6], STEP_UNITS)[1] == "steps (thousands)"
+    assert scaled_axis([2e7], STEP_UNITS) == ([20.0], "steps (millions)")

@@ -61,6 +61,33 @@ def test_unwritable_output_directory(runner, tmp_path):
     assert_one_line_error(_run(runner, "ro/out.mp4"), "permission denied")
 
 
+@pytest.mark.skipif(not os.path.isdir("/sys"), reason="needs Linux's /sys")
+def test_output_where_even_root_cannot_write(runner):
+    """An output in a directory no user may create files in (/sys) is one line, whoever
+    runs it: the check tries to create a file instead of trusting permission bits."""
+    assert_one_line_error(_run(runner, "/sys/out.mp4"), "cannot write", "permission denied")
+
+
+def test_binary_kick_file_is_one_line(runner, tmp_path):
+    """A --kick file that is neither TOML text nor a .kick/.zip file is one line."""
+    (tmp_path / "blob.bin").write_bytes(bytes(range(256)) * 8)
+    assert_one_line_error(_run(runner, "out.mp4", "--kick", "blob.bin"), "not a kick file")
+
+
+def test_multidir_kick_in_the_straight_task_is_refused(runner):
+    """A multi-directional kick with --task straight is refused, naming the right task."""
+    result = _run(runner, "out.mp4", "--kick", "ppo-multidir", "--task", "straight")
+    assert_one_line_error(result, "multi-directional", "--task multidir")
+
+
+def test_multidir_render_lists_the_desired_kick(runner, tmp_path):
+    """A multi-directional kick renders in its own task by default; the table lists the
+    desired direction and distance of each episode."""
+    result = _run(runner, "md.mp4", "--kick", "ppo-multidir", "--size", "64x48")
+    assert result.exit_code == 0, result.output
+    assert "desired" in result.output and (tmp_path / "md.mp4").stat().st_size > 0
+
+
 def test_frames_path_is_a_file(runner, tmp_path):
     """--frames naming an existing file is refused."""
     (tmp_path / "f").write_text("x")

@@ -275,6 +275,7 @@ def test_ctrl_c_saves_a_valid_kick(tmp_path, acting):
     out, err = proc.communicate(timeout=60)
     assert proc.returncode == 0, err
     assert "stopped" in out
+    assert not any(b in out for b in ("pybullet build time", "Constraint Solver", "switched"))
     kick = load_kick(str(tmp_path / "runs" / "c" / "kick.kick"), "naotoe")
     assert kick.robot == "naotoe"
     assert RunFolder(tmp_path / "runs" / "c").latest_checkpoint().update >= 1
@@ -436,3 +437,80 @@ def test_multi_dir_works_as_written(runner):
     assert result.exit_code == 0, result.output
     _, meta = read_kick_file("runs/md/kick.kick")
     assert meta["task"] == "multidir" and meta["robot"] == "naotoe"
+
+
+def test_resume_without_a_checkpoint_is_refused_and_changes_nothing(runner):
+    """--resume of a run that has no checkpoint is one line saying what the folder holds and
+    how to start afresh; it trains nothing and writes nothing."""
+    from kicklab.profiles import load_profile
+
+    run = RunFolder.create("runs", "early", load_profile("quick"), "kicklab train --name early")
+    before = {p.name: p.read_bytes() for p in run.path.iterdir() if p.is_file()}
+    result = runner.invoke(cli, ["train", "--resume", "runs/early"])
+    assert_one_line_error(result, "no checkpoint", "command.txt", "remove the folder",
+                          "kicklab train --name early")
+    assert {p.name: p.read_bytes() for p in run.path.iterdir() if p.is_file()} == before
+
+
+def test_killed_run_resumes_from_its_first_update(tmp_path):
+    """SIGKILL after the first update (checkpoints every 10 minutes): the run has a checkpoint
+    already, resumes from it, and metrics.csv's updates count up without folding back."""
+    proc = subprocess.Popen([sys.executable, "-m", "kicklab.cli", *QUICK, "--name", "k",
+                             "--steps", "1000000", "--checkpoint-minutes", "10"],
+                            cwd=tmp_path, stdout=subprocess.DEVNULL, stderr=subprocess.PIPE)
+    run = RunFolder(tmp_path / "runs" / "k")
+    deadline = time.monotonic() + 120
+    while not (run.path / "checkpoints" / "latest.pt").exists() and proc.poll() is None \
+            and time.monotonic() < deadline:
+        time.sleep(0.1)
+    proc.kill()
+    proc.communicate(timeout=60)
+    saved = run.latest_checkpoint().update
+    assert saved >= 1
+    result = subprocess.run([sys.executable, "-m", "kicklab.cli", "train", "--resume", "runs/k",
+                             "--steps", str(run.latest_checkpoint().steps + 128)],
+                            cwd=tmp_path, capture_output=True, text=True, timeout=300)
+    assert result.returncode == 0, result.stderr
+    updates = [int(r["update"]) for r in run.metrics()]
+    assert updates == list(range(1, len(updates) + 1)) and updates[-1] > saved
+
+
+@pytest.mark.parametrize("name", ["../../escape", "a/b", "..", ".", " x"])
+def test_run_name_is_one_folder_name(runner, name):
+    """--name that is not a single folder name is one line; nothing is written anywhere."""
+    result = runner.invoke(cli, [*QUICK, "--name", name, "--steps", "64"])
+    assert_one_line_error(result, "--name", "one folder name")
+    assert not any(Path(".").rglob("profile.toml")) and not Path("../escape").exists()
+
+
+def test_resume_of_a_spent_run_says_so(quick_run, tmp_path, runner):
+    """--resume of a run whose budget is spent is one line saying so; nothing is recorded."""
+    import shutil
+
+    run = tmp_path / "runs" / "spent"
+    shutil.copytree(quick_run, run)
+    before = (run / "command.txt").read_text()
+    result = runner.invoke(cli, ["train", "--resume", str(run)])
+    assert_one_line_error(result, "spent its budget", "--steps")
+    assert (run / "command.txt").read_text() == before
+
+
+def test_corrupt_checkpoint_names_the_intact_kicks(quick_run, tmp_path, runner):
+    """A checkpoint that does not load is called corrupt, with the run's intact kick files
+    named (not torch's advice to unpickle)."""
+    import shutil
+
+    run = tmp_path / "runs" / "bad"
+    shutil.copytree(quick_run, run)
+    (run / "checkpoints" / "latest.pt").write_bytes(b"\x80\x04 truncated")
+    result = runner.invoke(cli, ["train", "--resume", str(run), "--steps", "100000"])
+    assert_one_line_error(result, "corrupt", "kick.kick")
+    assert "weights_only" not in result.stderr
+
+
+def test_uneven_pool_says_how_it_spreads_the_envs(runner):
+    """--envs 3 --workers 2 trains, and the view says how the envs are spread."""
+    result = runner.invoke(cli, [*QUICK, "--name", "u", "--envs", "3", "--workers", "2",
+                                 "--steps", "64"])
+    assert result.exit_code == 0, result.output
+    assert "3 envs on 2 workers (2 + 1)" in " ".join(result.output.split())

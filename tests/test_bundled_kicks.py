@@ -1,0 +1,47 @@
+"""Slow checks (``pytest -m slow``): the bundled trained kicks still kick as their records say.
+
+Each bundled kick plays 200 held-out kicks (seeds from 900,000,000, never used in training,
+the evaluation band of the multi-directional task) and must stay near the figure its
+record (``kicklab/kicks/<name>.kick.md``, README) gives for 1,000 such kicks: a change to
+the world, the observation or the kick files that moves a bundled kick shows up here.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from kicklab.env import make_env
+from kicklab.episodes import run_episode
+from kicklab.kicks import kick_task, load_kick
+
+FIRST_SEED, KICKS = 900_000_000, 200
+EVAL_BAND = {"directions": (-30.0, 30.0), "distances": (3.0, 10.0)}
+
+#: kick -> (recorded mean over 1,000 held-out kicks: distance m (straight) or reward
+#: (multidir), tolerance for 200 kicks (about 3 standard errors), recorded falls %)
+RECORDED = {
+    "ppo": (8.14, 0.35, 1.9),
+    "ppo-nao": (2.58, 0.25, 3.1),
+    "ppo-multidir": (75.7, 5.0, 2.7),
+    "ppo-nao-multidir": (43.2, 5.0, 3.2),
+}
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("name", sorted(RECORDED))
+def test_bundled_kick_matches_its_record(name):
+    """200 held-out kicks of a bundled kick: its mean distance (straight) or reward
+    (multidir) within ~3 standard errors of the record, falls at most 5 points above it."""
+    kick = load_kick(name)
+    task = kick_task(kick)
+    env = make_env(kick.robot, task, **(EVAL_BAND if task == "multidir" else {}))
+    try:
+        results = [run_episode(env, kick, FIRST_SEED + i) for i in range(KICKS)]
+    finally:
+        env.close()
+    recorded, tolerance, falls = RECORDED[name]
+    measure = np.mean([r.distance if task == "straight" else r.reward for r in results])
+    fell = 100.0 * np.mean([r.fell for r in results])
+    assert abs(measure - recorded) <= tolerance, f"{name}: {measure:.2f} vs {recorded}"
+    assert fell <= falls + 5.0, f"{name}: {fell:.1f}% falls vs {falls}%"
