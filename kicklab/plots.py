@@ -5,6 +5,7 @@ from __future__ import annotations
 from pathlib import Path
 
 import matplotlib
+import numpy as np
 
 matplotlib.use("Agg")
 import matplotlib.pyplot as plt  # noqa: E402
@@ -58,3 +59,38 @@ def _panels(top, bottom, x: list[float], rows: list[dict[str, float]], first: bo
     bottom.legend(handles=[distance, falls], loc="upper left", fontsize=8)
     for ax in (top, bottom):
         ax.grid(alpha=0.3)
+
+
+def replay_traces(sim, real, path: str | Path, title: str = "") -> None:
+    """kicklab's replay (``sim``) and SimSpark's recording (``real``, or None) of one command
+    log side by side: torso height, lateral position and yaw, the most-moving leg joints,
+    the ball's path and speed (``kicklab.replay.Trace``s)."""
+    fig, axes = plt.subplots(2, 3, figsize=(13, 6.5))
+    traces = [("kicklab", sim, "-")] + ([("SimSpark", real, "--")] if real is not None else [])
+    joints = _moving_leg_joints(real if real is not None else sim)
+    panels = (("torso height (m)", lambda t: [t.torso[:, 2]]),
+              ("torso lateral y (m)", lambda t: [t.torso[:, 1]]),
+              ("torso yaw (deg)", lambda t: [t.torso_yaw_deg]),
+              ("leg joints (deg)", lambda t: [t.joints_deg[:, j] for j, _ in joints]),
+              ("ball height (m)", lambda t: [t.ball[:, 2]]),
+              ("ball speed (m/s)", lambda t: [t.ball_speeds()]))
+    for ax, (label, series) in zip(axes.flat, panels):
+        for who, trace, style in traces:
+            for k, y in enumerate(series(trace)):
+                name = f"{who} {joints[k][1]}" if label.startswith("leg") else who
+                ax.plot(trace.rows, y, style, color=f"C{k}", lw=1.2, label=name)
+        ax.set_title(label, fontsize=10)
+        ax.set_xlabel("row (20 ms cycles)")
+        ax.grid(alpha=0.3)
+        ax.legend(fontsize=7)
+    fig.suptitle(title)
+    fig.tight_layout()
+    fig.savefig(path, format="png", dpi=90)
+    plt.close(fig)
+
+
+def _moving_leg_joints(trace, count: int = 3) -> list[tuple[int, str]]:
+    """(column, name) of the leg joints that move most in ``trace``."""
+    legs = [(i, name) for i, name in enumerate(trace.joint_names) if "lj" in name]
+    spans = [np.ptp(trace.joints_deg[:, i]) for i, _ in legs]
+    return [legs[k] for k in np.argsort(spans)[::-1][:count]]
