@@ -41,7 +41,7 @@ def kick_rows(args: tuple[str, str, str, list[int], float]) -> list[tuple]:
         r = run_episode(env, kick, s)
         out.append((r.distance, r.reward, r.fell, r.stable_cycles,
                     float(r.ball_end[0]), float(r.ball_end[1]), r.direction_deg,
-                    r.desired_direction_deg, r.desired_distance))
+                    r.desired_direction_deg, r.desired_distance, r.invalid is not None))
     env.close()
     return out
 
@@ -61,13 +61,22 @@ def kick_robot_task(ref: str) -> tuple[str, str]:
     return kick.robot, meta.get("task") or "straight"
 
 
+def valid_rows(rows: list[tuple]) -> list[tuple]:
+    """The ``kick_rows`` the physics guard accepted (kick statistics leave the others out)."""
+    return [r for r in rows if not r[9]]
+
+
 def summarise(rows: list[tuple]) -> dict[str, float]:
-    """Mean, median, p10 and max distance, falls %, under-5-m %, mean reward of ``kick_rows``."""
-    d = np.array([r[0] for r in rows])
+    """Mean, median, p10 and max distance, falls %, under-5-m %, mean reward of the valid
+    ``kick_rows``, and the share of invalid ones (%)."""
+    valid = valid_rows(rows) or rows
+    d = np.array([r[0] for r in valid])
     return {"distance": float(d.mean()), "median": float(np.median(d)),
             "p10": float(np.percentile(d, 10)), "max": float(d.max()),
-            "falls": 100 * float(np.mean([r[2] for r in rows])),
-            "under5": 100 * float(np.mean(d < 5)), "reward": float(np.mean([r[1] for r in rows]))}
+            "falls": 100 * float(np.mean([r[2] for r in valid])),
+            "under5": 100 * float(np.mean(d < 5)),
+            "reward": float(np.mean([r[1] for r in valid])),
+            "invalid": 100 * float(np.mean([r[9] for r in rows]))}
 
 
 def main() -> None:
@@ -92,7 +101,8 @@ def main() -> None:
           f"action noise {args.noise:g}")
     print(f"  distance: mean {s['distance']:.2f} m, median {s['median']:.2f}, "
           f"p10 {s['p10']:.2f}, max {s['max']:.2f}")
-    print(f"  kicks under 5 m: {s['under5']:.1f}%; falls: {s['falls']:.1f}%")
+    print(f"  kicks under 5 m: {s['under5']:.1f}%; falls: {s['falls']:.1f}%; invalid (physics "
+          f"guard, left out of these figures): {s['invalid']:.1f}%")
     print(f"  mean reward: {s['reward']:.2f}")
     print(f"  without a fall: mean distance {d[~fell].mean() if (~fell).any() else 0:.2f} m")
     if task == "multidir":

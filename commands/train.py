@@ -41,6 +41,7 @@ def _view(stats, eta: float, started: float, name: str, pool: str) -> Table:
                 ("mean reward", f"{stats.mean_reward:.3f}"),
                 ("mean kick distance", f"{stats.mean_distance:.2f} m"),
                 ("falls per 100", f"{stats.falls_per_100:.1f}"),
+                ("invalid per 100 (physics guard)", f"{stats.invalid_per_100:.1f}"),
                 ("dropped episodes / worker restarts",
                  f"{stats.dropped_episodes} / {stats.restarts}"),
                 ("ETA", _duration(eta))]

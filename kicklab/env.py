@@ -113,6 +113,7 @@ class KickEnv(gym.Env):
             self.bank.start(key, lambda rng: self._walk_in(rng, resample=False))
         self.obs_builder.reset()
         self._counter, self._done = 0, False
+        self.world.guard.clear()  # the kick starts: from here every cycle must be physical
         return self._get_obs(), {"desired_direction_deg": math.degrees(self._desired[0]),
                                  "desired_distance": self._desired[1]}
 
@@ -180,9 +181,13 @@ class KickEnv(gym.Env):
         end = self.scenario.kick_frame(self.scenario.ball_end())
         fell = stable < self.scenario.params.stable_cycles
         terms = credit_on_fall(self._terms(end, stable), fell, self.fall_credit)
+        invalid = self.world.guard.reason
+        if invalid is not None:  # a glitch pays nothing, whatever the terms say
+            terms = dict.fromkeys(terms, 0.0)
         reward = total(terms, self.task.reward_weights())
         self._done = True
         info = {"reward_terms": terms, "distance": float(np.hypot(*end)),
+                "invalid": invalid,
                 "direction_deg": direction_deg(end),
                 "fell": fell,
                 "stable_cycles": stable, "ball_end": end,

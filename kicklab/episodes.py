@@ -27,6 +27,7 @@ class EpisodeResult:
     desired_direction_deg: float
     desired_distance: float
     start_offset: np.ndarray
+    invalid: str | None = None  #: why the physics guard rejected the episode (None: valid)
 
 
 def run_episode(env: KickEnv, kick: Kick, seed: int,
@@ -45,4 +46,5 @@ def run_episode(env: KickEnv, kick: Kick, seed: int,
         env.scenario.hook = None
     return EpisodeResult(seed, info["distance"], info["direction_deg"], info["fell"],
                          info["stable_cycles"], info["ball_end"], reward, info["reward_terms"],
-                         info["desired_direction_deg"], info["desired_distance"], start)
+                         info["desired_direction_deg"], info["desired_distance"], start,
+                         info.get("invalid"))

@@ -100,6 +100,7 @@ class UpdateStats:
     collect_s: float = math.nan  # wall time the pool took to collect this update's rollout
     update_s: float = math.nan  # wall time of the advantages, PPO's update and the actor sync
     behaviour_kl: float = math.nan  # KL(behaviour || current policy) over the rollout, estimated
+    invalid_per_100: float = math.nan  # episodes the physics guard rejected (no reward paid)
 
     def row(self) -> dict[str, float]:
         """Flat dict for the CSV."""
@@ -323,12 +324,17 @@ def update(model: PPO, buffer: RolloutBuffer, steps_total: int, steps_budget: in
     return out
 
 
-def episode_summary(episodes: list[Episode]) -> tuple[float, float, float]:
-    """(mean reward, mean kick distance, falls per 100) of complete episodes."""
+def episode_summary(episodes: list[Episode]) -> tuple[float, float, float, float]:
+    """(mean reward, mean kick distance, falls per 100, invalid per 100) of complete
+    episodes; the distance leaves out the episodes the physics guard rejected."""
     rewards = [float(e.rewards.sum()) for e in episodes]
-    dist = [float(e.info.get("distance", math.nan)) for e in episodes]
+    invalid = [e.info.get("invalid") is not None for e in episodes]
+    dist = [math.nan if bad else float(e.info.get("distance", math.nan))
+            for e, bad in zip(episodes, invalid)]
     falls = [bool(e.info.get("fell", False)) for e in episodes]
-    return float(np.mean(rewards)), float(np.nanmean(dist)), 100.0 * float(np.mean(falls))
+    mean_dist = float(np.nanmean(dist)) if not all(np.isnan(dist)) else math.nan
+    return (float(np.mean(rewards)), mean_dist, 100.0 * float(np.mean(falls)),
+            100.0 * float(np.mean(invalid)))
 
 
 @contextlib.contextmanager
@@ -522,10 +528,10 @@ def _timed_collect(pool: EnvPool, actor: Actor, min_steps: int) -> tuple[list[Ep
 
 def _stats(state: Checkpoint, episodes: list[Episode], pool: EnvPool, losses: dict,
            rollout: int, collect_s: float, update_s: float, behaviour_kl: float) -> UpdateStats:
-    reward, distance, falls = episode_summary(episodes)
+    reward, distance, falls, invalid = episode_summary(episodes)
     pool_stats = pool.stats()
     return UpdateStats(state.update, state.steps, state.episodes, state.wall_s,
                        state.episodes / max(state.wall_s, 1e-9), reward, distance, falls, rollout,
                        int(pool_stats.get("dropped_episodes", 0)),
                        int(pool_stats.get("restarts", 0)), losses, collect_s, update_s,
-                       behaviour_kl)
+                       behaviour_kl, invalid)

@@ -20,6 +20,7 @@ from kicklab.ball import (
     bullet_bounce_threshold,
 )
 from kicklab.bullet import c_stdout_silenced, connect, pybullet
+from kicklab.guard import PhysicsGuard
 from kicklab.motors import HingeMotors
 from kicklab.paths import urdf_path
 from kicklab.robot import RobotSpec
@@ -90,6 +91,9 @@ class World:
                                    CYCLE / self.physics.substeps)
         self._set_motors = self.client.setJointMotorControlArray
         self._step = self.client.stepSimulation
+        self._ball_velocity = self.client.getBaseVelocity
+        #: checks every cycle; the env clears it when a kick starts (``kicklab.guard``)
+        self.guard = PhysicsGuard(spec)
 
     # --- construction -------------------------------------------------------------
     def _setup_engine(self) -> None:
@@ -194,7 +198,9 @@ class World:
             self._step()
             self._ball_step.after()
         self.time_cycles += 1
-        return self.sensors.read()
+        percept = self.sensors.read()
+        self.guard.check(percept.joint_angles, self._ball_velocity(self.ball)[0])
+        return percept
 
     # --- placement --------------------------------------------------------------------
     def beam(self, x: float, y: float, yaw_deg: float = 0.0,

@@ -31,8 +31,9 @@ RECORDED = {
 @pytest.mark.slow
 @pytest.mark.parametrize("name", sorted(RECORDED))
 def test_bundled_kick_matches_its_record(name):
-    """200 held-out kicks of a bundled kick: its mean distance (straight) or reward
-    (multidir) within ~3 standard errors of the record, falls at most 5 points above it."""
+    """200 held-out kicks of a bundled kick: at most 10% rejected by the physics guard; over
+    the rest its mean distance (straight) or reward (multidir) within ~3 standard errors of
+    the record, falls at most 5 points above it."""
     kick = load_kick(name)
     task = kick_task(kick)
     env = make_env(kick.robot, task, **(EVAL_BAND if task == "multidir" else {}))
@@ -41,7 +42,9 @@ def test_bundled_kick_matches_its_record(name):
     finally:
         env.close()
     recorded, tolerance, falls = RECORDED[name]
-    measure = np.mean([r.distance if task == "straight" else r.reward for r in results])
-    fell = 100.0 * np.mean([r.fell for r in results])
+    valid = [r for r in results if r.invalid is None]  # the guard's rejects are left out
+    measure = np.mean([r.distance if task == "straight" else r.reward for r in valid])
+    fell = 100.0 * np.mean([r.fell for r in valid])
+    assert len(valid) >= 0.9 * KICKS, f"{name}: {KICKS - len(valid)} invalid episodes"
     assert abs(measure - recorded) <= tolerance, f"{name}: {measure:.2f} vs {recorded}"
     assert fell <= falls + 5.0, f"{name}: {fell:.1f}% falls vs {falls}%"
