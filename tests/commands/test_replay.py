@@ -9,10 +9,9 @@ import pytest
 from kicklab.cli import cli
 from tests.commands.checks import assert_one_line_error
 
-REPLAYS = Path(__file__).resolve().parents[3] / "shared" / "specs" / "simspark-replays"
-if not REPLAYS.is_dir():  # the checkout's sibling folder, as in the project's workplace
-    REPLAYS = Path(__file__).resolve().parents[2].parent / "shared" / "specs" / "simspark-replays"
-needs_replays = pytest.mark.skipif(not REPLAYS.is_dir(), reason="no SimSpark recordings here")
+#: copies of a few recordings of the real server (tests/data/simspark/README.md)
+REPLAYS = Path(__file__).resolve().parents[1] / "data" / "simspark"
+
 
 HEADER = ("cycle,he1,he2,lae1,lae2,lae3,lae4,rae1,rae2,rae3,rae4,lle1,lle2,lle3,lle4,lle5,"
           "lle6,lle7,rle1,rle2,rle3,rle4,rle5,rle6,rle7")
@@ -66,7 +65,6 @@ def test_bad_ball_and_outputs(runner, tmp_path):
     assert_one_line_error(runner.invoke(cli, ["replay", "no-such.csv"]), "no-such.csv")
 
 
-@needs_replays
 def test_recording_of_another_motion_is_refused(runner, tmp_path):
     """--run of another motion's recording, or a log longer than the recording's motion, is
     one line naming both files."""
@@ -83,3 +81,19 @@ def test_recording_of_another_motion_is_refused(runner, tmp_path):
     (tmp_path / "m.csv").write_text("\n".join(",".join(r) for r in rows) + "\n")
     assert_one_line_error(runner.invoke(cli, ["replay", str(tmp_path / "m.csv"), "--run", m7a]),
                           "is not a recording of", "row 3 sent rle4")
+
+
+def test_recorded_crouch_replays_within_the_trace_targets(runner, tmp_path):
+    """The recorded M5b crouch (both legs, toes bent) replays within every trace target
+    (joint RMS <= 1 deg, torso height <= 2 mm, lateral <= 5 mm, yaw <= 2 deg) and stands, as
+    in the real server; the table says pass and the PNG is written."""
+    from kicklab.replay import compare, replay_log
+
+    sim, real = replay_log(REPLAYS / "M5b_commands.csv", REPLAYS / "M5b_run.csv")
+    c = compare(sim, real)
+    assert all(c.passes().values()), c
+    assert c.rows_compared == 501 and c.fell == (False, False)
+    result = runner.invoke(cli, ["replay", str(REPLAYS / "M5b_commands.csv"), "--run",
+                                 str(REPLAYS / "M5b_run.csv"), "--plot", "m5b.png"])
+    assert result.exit_code == 0, result.output
+    assert "FAIL" not in result.output and (tmp_path / "m5b.png").stat().st_size > 0
