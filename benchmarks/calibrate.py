@@ -38,6 +38,7 @@ from kicklab.kicks.calibrated import (
     sample_commands,
     write_calibrated,
 )
+from kicklab.kicks.carried import unwrap
 
 FIRST_SEED = 600_000_000
 CHECK_SEED = 800_000_000
@@ -97,7 +98,7 @@ def main() -> None:
         kick = load_kick(args.kick)
         if getattr(kick, "meta", {}).get("task") != "multidir":
             raise KicklabError(f"{args.kick} is not a multi-directional kick")
-        if isinstance(kick, CalibratedKick):
+        if isinstance(unwrap(kick), CalibratedKick):
             raise KicklabError(f"{args.kick} is calibrated already; calibrate the kick it "
                                f"calibrates ({kick.meta['calibration'].get('from')})")
         seeds = list(range(args.first_seed, args.first_seed + args.seeds))

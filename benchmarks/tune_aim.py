@@ -40,6 +40,7 @@ from benchmarks.trained_kicks import aim_slope
 from kicklab.env import make_env
 from kicklab.episodes import run_episode
 from kicklab.kicks import load_kick
+from kicklab.kicks.carried import unwrap
 from kicklab.kicks.reach import (
     AIM_TABLES,
     MAX_GAIN,
@@ -197,7 +198,7 @@ def main() -> None:
                  "--distances LO HI with 0 < LO < HI")
     if args.start:
         first = load_kick(args.start)
-        if not isinstance(first, ReachKick):
+        if not isinstance(unwrap(first), ReachKick):
             ap.error(f"--start {args.start}: not an aim (reach) kick file")
         kick_ref, start = str(first.base_path), first.aim
     else:

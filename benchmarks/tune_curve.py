@@ -37,6 +37,7 @@ from benchmarks.tune_aim import (
 )
 from kicklab.env import make_env
 from kicklab.kicks import load_kick
+from kicklab.kicks.carried import unwrap
 from kicklab.kicks.reach import ReachKick
 from kicklab.kicks.residual import ResidualKick
 
@@ -130,9 +131,9 @@ def main() -> None:
         ap.error("--episodes/--test-episodes/--processes must be >= 1, --grid two or more "
                  "distances > 0, --shares in 0..1")
     start = load_kick(args.start)
-    if not isinstance(start, ReachKick):
+    if not isinstance(unwrap(start), ReachKick):
         ap.error(f"--start {args.start}: not an aim (reach) kick file")
-    residuals = (0.0, 1.0) if isinstance(start.base, ResidualKick) else (None,)
+    residuals = (0.0, 1.0) if isinstance(unwrap(start.base), ResidualKick) else (None,)
     tune = list(range(TUNE_FIRST, TUNE_FIRST + args.episodes))
     test = list(range(TEST_FIRST, TEST_FIRST + args.test_episodes))
     options = [(s, r) for r in residuals for s in args.shares]

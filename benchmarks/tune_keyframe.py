@@ -29,6 +29,8 @@ import numpy as np
 from kicklab.env import make_env
 from kicklab.episodes import run_episode
 from kicklab.kicks import read_keyframe
+from kicklab.kicks.carried import world_of
+from kicklab.robot import WORLD_VERSION
 from kicklab.world import PhysicsSettings
 
 #: name: (low, high, hand-made start) -- degrees, or cycles for the *_cycles entries
@@ -96,7 +98,7 @@ def _keyframe_text(c: dict[str, float], made_by: str, name: str, robot: str, mod
         + ("# reach: deg per cm the ball lies ahead of the torso beyond reach_ref, read at\n"
            "# the first learning cycle (the motion is open loop from then on).\n"
            if _adaptive(c) else "")
-        + f'name = "{name}"\nrobot = "{robot}"\n'
+        + f'name = "{name}"\nrobot = "{robot}"\nworld = {WORLD_VERSION}\n'
         'description = "Shift the weight left, wind up, swing through the ball, recover.'
         + (" The lean and the swing follow the ball's distance at the trigger." if _adaptive(c)
            else "") + '"\n'
@@ -105,7 +107,7 @@ def _keyframe_text(c: dict[str, float], made_by: str, name: str, robot: str, mod
            "written\n" if _adaptive(c) else "") + "\n"
         f"[[phase]]  # shift the weight onto the left foot, unload the right\n"
         f"cycles = {c['shift_cycles']}\n"
-        + _j(lle2=(sh, 3.0), rle2=(-sh, 3.0), lle6=(-sh, 3.0), rle6=(sh, 3.0),
+        + _j(lle2=(-sh, 3.0), rle2=(-sh, 3.0), lle6=(sh, 3.0), rle6=(sh, 3.0),
              rle4=(STAND["knee"] - c["lift_knee"], TOP))
         + f"\n[[phase]]  # wind up the right leg, lean over the support foot\n"
         f"cycles = {c['wind_cycles']}\n"
@@ -145,12 +147,16 @@ def from_toml(path: str) -> dict[str, float]:
     """The parameters of a keyframe file written by ``to_toml``."""
     import tomllib
 
-    raw = tomllib.loads(open(path).read())["phase"]
+    whole = tomllib.loads(open(path).read())
+    raw = whole["phase"]
     j = [{k: v["angle"] for k, v in p["joints"].items()} for p in raw]
+    # the shift is the right hip roll's lean: -lle2 (world 2) or +lle2 (world 1, whose left
+    # roll axes were reflected)
+    shift_sign = -1.0 if world_of(whole) >= 2 else 1.0
     gain = [{k: v["reach"] for k, v in p["joints"].items() if "reach" in v} for p in raw]
     adapt = {"swing_hip_reach": gain[2].get("rle3"), "swing_knee_reach": gain[2].get("rle4"),
              "lean_reach": gain[1].get("lle3"), "support_ankle_reach": gain[1].get("lle5")}
-    return {"shift": j[0]["lle2"], "lift_knee": STAND["knee"] - j[0]["rle4"],
+    return {"shift": shift_sign * j[0]["lle2"], "lift_knee": STAND["knee"] - j[0]["rle4"],
             "lean": j[1]["lle3"] - STAND["hip"], "support_ankle": j[1]["lle5"] - STAND["ankle"],
             "wind_hip": j[1]["rle3"], "wind_knee": j[1]["rle4"], "wind_ankle": j[1]["rle5"],
             "wind_toe": j[1].get("rle7", 0.0), "swing_hip": j[2]["rle3"],

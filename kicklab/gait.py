@@ -31,7 +31,7 @@ class GaitParams:
     lift: float = 0.015  #: how much the swing foot is lifted, m
     lift_phase: float = 0.0  #: lift lags the sway by this fraction of a period
     arm_pitch_deg: float = -90.0  #: shoulder pitch of both arms (arms hang down)
-    arm_roll_deg: float = 8.0  #: arms slightly away from the body
+    arm_roll_deg: float = 8.0  #: arms away from the body (the shoulder-roll stops hold them at 1)
 
 
 #: per-robot gait changes: NAO (flat feet, no toes) fell in 2 of 100 seeded 30 s step-in-place
@@ -78,15 +78,16 @@ class PoseBuilder:
         """
         q = np.zeros(len(self.spec.joints))
         lean = math.radians(params.torso_pitch_deg)
-        for side, (fwd, height, lift), roll_sign in (("l", left, 1.0), ("r", right, -1.0)):
+        for side, (fwd, height, lift), mirror in (("l", left, 1.0), ("r", right, -1.0)):
             hip, knee, ankle = leg_ik(fwd, -(height - lift))
             self._set(q, f"{side}le3", hip + lean)
             self._set(q, f"{side}le4", knee)
             self._set(q, f"{side}le5", ankle)
-            self._set(q, f"{side}le2", roll_sign * shift)
-            self._set(q, f"{side}le6", -roll_sign * shift)
+            # both roll joints share an axis: the same angles tilt both legs alike (a shift)
+            self._set(q, f"{side}le2", -shift)
+            self._set(q, f"{side}le6", shift)
             self._set(q, f"{side}ae1", math.radians(params.arm_pitch_deg))
-            self._set(q, f"{side}ae2", -roll_sign * math.radians(params.arm_roll_deg))
+            self._set(q, f"{side}ae2", -mirror * math.radians(params.arm_roll_deg))
         return np.clip(q, self.lower, self.upper)
 
     def _set(self, q: np.ndarray, effector: str, value: float) -> None:

@@ -29,7 +29,7 @@ from safetensors.torch import save as safetensors_bytes
 from kicklab import atomic
 from kicklab.errors import KicklabError
 from kicklab.layout import LAYOUT_VERSION, obs_size
-from kicklab.robot import ROBOTS
+from kicklab.robot import ROBOTS, WORLD_VERSION
 
 FORMAT_VERSION = 1
 META_KEY = "kicklab"
@@ -94,7 +94,8 @@ def _complete_meta(tensors: Mapping[str, torch.Tensor], meta: Mapping[str, Any],
         if (list(given) if key == "net_arch" else given) != value:
             raise ValueError(f"kick metadata says {key} = {meta[key]}, the tensors {value}")
     defaults = {"format": FORMAT_VERSION, "kind": "ppo", "layout_version": LAYOUT_VERSION,
-                "activation": "tanh", "profile": {}, "command": "", "seed": None,
+                "world": WORLD_VERSION, "activation": "tanh", "profile": {}, "command": "",
+                "seed": None,
                 "metrics": {}, "created": datetime.now(UTC).isoformat(timespec="seconds")}
     out = {**defaults, **meta, **shapes}
     out["obs_clip"] = float(meta.get("obs_clip", OBS_CLIP)) if normalised else None
@@ -130,9 +131,9 @@ def save_kick_file(path: str | Path, policy_state: dict[str, torch.Tensor], meta
 
     ``meta`` needs name, robot, task and action_map; obs_size, action_size and
     net_arch are read from the tensors, the rest defaults (format, kind ``ppo``,
-    layout_version, activation ``tanh``, created now).  ``extra`` tensors (a residual
-    kick's base, ``kicklab.kicks.residual``) are stored as they are.  A failed write
-    leaves an existing file at ``path`` intact and no temp file.
+    layout_version, world: this kicklab's, activation ``tanh``, created now).  ``extra``
+    tensors (a residual kick's base, ``kicklab.kicks.residual``) are stored as they are.
+    A failed write leaves an existing file at ``path`` intact and no temp file.
     """
     full = _complete_meta(policy_state, meta, obs_rms is not None)
     tensors = {k: v.detach().cpu().contiguous()

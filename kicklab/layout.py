@@ -42,7 +42,7 @@ from kicklab.sensors import Percept
 LAYOUT_VERSION = 1
 DERIV_SCALE = 0.1
 ACTION_MAPS = ("centered", "linear")
-_LIMIT_MARGIN = math.radians(0.5)
+LIMIT_MARGIN = math.radians(0.5)  #: the action map stops this short of each limit
 _ZERO3 = np.zeros(3)  #: c and f of a force perceptor that is not sent
 
 
@@ -166,8 +166,8 @@ class ActionMap:
         self.mode = mode
         self.index = np.array([i for i, j in enumerate(spec.joints) if j.group == "leg"])
         joints = [spec.joints[i] for i in self.index]
-        self.lower = np.array([j.lower for j in joints]) + _LIMIT_MARGIN
-        self.upper = np.array([j.upper for j in joints]) - _LIMIT_MARGIN
+        self.lower = np.array([j.lower for j in joints]) + LIMIT_MARGIN
+        self.upper = np.array([j.upper for j in joints]) - LIMIT_MARGIN
         self.max_speed = np.array([j.max_speed for j in joints])
         self.start = np.clip(start_pose[self.index], self.lower, self.upper)
         self.size = 2 * len(self.index)

@@ -3,7 +3,17 @@
 Every number comes from ``shared/specs/simspark-nao.md`` (SimSpark's rsg
 files).  Coordinates are SimSpark's body frame in the zero pose: +x = the
 robot's right, +y = forward, +z = up, origin = torso centre.  Right-side
-values are given; the left side is the mirror image (x negated).
+values are given; the left side's bodies and anchors are their mirror image (x
+negated).  Left joint axes: a pitch, toe or hip yaw-pitch axis (one with an
+x-component) is reflected like a pseudo-vector, as in SimSpark (a pure x axis
+stays; hip yaw-pitch's (-0.7071, 0, 0.7071) becomes (-0.7071, 0, -0.7071)).  The
+leg's roll joints (hip roll, ankle roll) keep the right side's axis, as in
+SimSpark, so the same command on both hip rolls moves both feet to the same
+side; their limits are mirrored (hip roll: right -45..25, left -25..45).  The
+arms' roll and yaw axes are still reflected (SimSpark keeps them too: ``LEFT_AXIS_AS_RIGHT``
+says which joints follow SimSpark so far; with the arms' axes as SimSpark's, the
+scenario's walk-in turned 45 degrees, not yet understood).  ``RobotSpec.mirror``
+gives, per joint, the sign that mirrors a pose with these axes.
 
 This module holds data only; the URDF (``kicklab.urdf``) and every runtime
 lookup are derived from it.
@@ -14,6 +24,8 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass, field
 
+import numpy as np
+
 Vec3 = tuple[float, float, float]
 
 #: Joint speed limit of every hinge (351.77 deg/s), rad/s.
@@ -22,6 +34,12 @@ MAX_SPEED = math.pi * 351.77 / 180.0
 MAX_TORQUE = 10.0
 #: Length of the NAOToe toe box along y, m (naorobottypes.rb ToeLength).
 TOE_LENGTH = 0.035517656
+#: Version of the joint conventions: 2 = the leg roll joints of both sides share an axis, as
+#: in SimSpark; 1 = kicklab before 2026-12-20, which reflected the left hip and ankle roll
+#: axes (kick files made then say so and are carried over: ``kicklab.kicks.carried``).
+WORLD_VERSION = 2
+#: left joints (NAO names without the side) whose axis is the right side's (SimSpark's rsg)
+LEFT_AXIS_AS_RIGHT = ("HipRoll", "AnkleRoll")
 
 
 @dataclass(frozen=True)
@@ -114,13 +132,19 @@ def _side(v: Vec3, sign: int) -> Vec3:
     return (sign * v[0], v[1], v[2])
 
 
-def _mirror_axis(axis: Vec3) -> Vec3:
-    """Axis of the mirrored joint: a pseudo-vector reflected in x."""
+def _reflect(axis: Vec3) -> Vec3:
+    """An axis reflected in x as a pseudo-vector."""
     return (axis[0], -axis[1], -axis[2])
 
 
+def _left_axis(axis: Vec3, nao_name: str) -> Vec3:
+    """The left joint's axis: the right one for ``LEFT_AXIS_AS_RIGHT``, else reflected."""
+    return axis if nao_name in LEFT_AXIS_AS_RIGHT else _reflect(axis)
+
+
 def _mirror_sign(axis: Vec3) -> int:
-    """+1 if the mirrored joint's axis is this axis reflected (pitch), else -1."""
+    """+1 if the axis reflected is the axis itself (pitch), else -1 (roll, yaw): the sign of
+    the limits' mirror between sides."""
     return 1 if abs(axis[0]) > 1e-9 else -1
 
 
@@ -175,7 +199,7 @@ def _joints(rows, kind: str, group: str, side: str, sign: int) -> list[Joint]:
         axis = tuple(float(a) for a in axis)
         if sign < 0:
             flip = _mirror_sign(axis)
-            axis = _mirror_axis(axis)
+            axis = _left_axis(axis, nao)
             lo, hi = (lo, hi) if flip > 0 else (-hi, -lo)
         par = parent if parent == "torso" else side + parent
         out.append(Joint(
@@ -201,12 +225,17 @@ def _head() -> tuple[list[Body], list[Joint]]:
 
 
 def _mirror_table(joints: list[Joint]) -> dict[str, tuple[str, int]]:
+    """Per effector: the other side's effector and the sign that mirrors an angle: +1 where
+    the two axes are each other's reflection, -1 where they are the same vector (and for
+    the head's yaw, which maps onto itself)."""
+    by_name = {j.effector: j for j in joints}
     table = {}
     for j in joints:
         other = j.effector
         if j.effector[0] in "lr" and j.group != "head":
             other = ("r" if j.effector[0] == "l" else "l") + j.effector[1:]
-        table[j.effector] = (other, _mirror_sign(j.axis))
+        reflected = np.allclose(_reflect(j.axis), by_name[other].axis)
+        table[j.effector] = (other, 1 if reflected else -1)
     return table
 
 

@@ -35,7 +35,7 @@ from kicklab.kickfile import (
 )
 from kicklab.layout import DISTANCE_SCALE, LAYOUT_VERSION, task_columns
 from kicklab.profiles import Profile, load_profile
-from kicklab.robot import get_robot
+from kicklab.robot import WORLD_VERSION, get_robot
 
 CHECKPOINT = "checkpoints/latest.pt"
 KICK = "kick.kick"
@@ -230,10 +230,13 @@ class RunFolder:
 
     def _load_weights(self, profile: Profile, model, norm, path: Path) -> dict:
         """Load a trained kick file's policy weights (and normaliser stats); its metadata."""
+        from kicklab.kicks.carried import carry_weights, world_of
         from kicklab.kicks.residual import own_tensors
 
         tensors, meta = check_init(profile, self.trust, path)
         tensors = own_tensors(tensors)  # a residual kick's base is not the policy's
+        if world_of(meta) < WORLD_VERSION:  # made when the left roll axes were mirrored
+            tensors = carry_weights(tensors, profile.robot)
         load_policy_state(model, tensors, meta)
         if norm.enabled:
             load_obs_stats(norm.rms, tensors)
@@ -250,7 +253,8 @@ class RunFolder:
         """The kick file of the current policy, with the run's metadata."""
         profile = self.profile()
         meta = {"name": self.path.name, "robot": profile.robot, "task": profile.task,
-                "layout_version": LAYOUT_VERSION, "action_map": profile.action_map,
+                "layout_version": LAYOUT_VERSION, "world": WORLD_VERSION,
+                "action_map": profile.action_map,
                 "net_arch": list(profile.net_arch), "activation": "tanh",
                 "obs_size": int(model.observation_space.shape[0]),
                 "action_size": int(model.action_space.shape[0]),

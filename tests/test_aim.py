@@ -11,6 +11,7 @@ import pytest
 from kicklab.env import make_env
 from kicklab.errors import KicklabError
 from kicklab.kicks import load_kick
+from kicklab.kicks.carried import unwrap
 from kicklab.kicks.reach import Aim, ReachKick
 
 
@@ -24,8 +25,9 @@ def env():
 
 @pytest.fixture(scope="module")
 def ppo():
-    """The bundled straight kick."""
-    return load_kick("ppo")
+    """The bundled straight kick, in the world it was made in (world 1: ``unwrap``), so that
+    reach kicks built on it here are in that world too."""
+    return unwrap(load_kick("ppo"))
 
 
 def _obs(env, direction_deg: float, distance: float) -> np.ndarray:

@@ -26,6 +26,7 @@ from kicklab.kicks.calibrated import (
     sample_commands,
     write_calibrated,
 )
+from kicklab.kicks.carried import unwrap
 from kicklab.kicks.residual import ResidualKick
 from kicklab.layout import task_columns
 from kicklab.profiles import Profile
@@ -153,7 +154,7 @@ def test_calibrated_file_loads_as_a_calibrated_kick_with_its_model(calibrated_fi
     """The model read back equals the one written; the inner kick is the residual kick."""
     path, model = calibrated_file
     kick = load_kick(str(path), "naotoe")
-    assert isinstance(kick, CalibratedKick) and isinstance(kick.kick, ResidualKick)
+    assert isinstance(unwrap(kick), CalibratedKick) and isinstance(kick.kick, ResidualKick)
     for name in ("commands", "weights", "falls", "spread", "mean", "scale"):
         np.testing.assert_array_equal(getattr(kick.model, name), getattr(model, name))
     _, meta = read_kick_file(path)
@@ -164,7 +165,7 @@ def test_calibrated_file_loads_as_a_calibrated_kick_with_its_model(calibrated_fi
 def test_bundled_multidir_kick_calibrates_a_kick_that_ships():
     """The bundled ppo-multidir is calibrated, and the kick it calibrates is in the repo."""
     kick = load_kick("ppo-multidir", "naotoe")
-    assert isinstance(kick, CalibratedKick)
+    assert isinstance(unwrap(kick), CalibratedKick)
     _, meta = read_kick_file(ROOT / "kicklab/kicks/ppo-multidir.kick")
     assert (ROOT / meta["calibration"]["from"]) == UNCALIBRATED and UNCALIBRATED.exists()
     info = meta["calibration"]

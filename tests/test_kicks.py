@@ -25,7 +25,7 @@ def test_bundled_keyframe_loads():
     """The bundled keyframe kick loads by name and is for NAOToe."""
     assert "keyframe" in bundled_kicks()
     kick = load_kick("keyframe", "naotoe")
-    assert isinstance(kick, KeyframeKick) and kick.robot == "naotoe"
+    assert isinstance(kick, KeyframeKick) and kick.robot == "naotoe"  # world 2: not carried
     assert sum(p.cycles for p in kick.phases) <= 18
 
 

@@ -16,6 +16,7 @@ from kicklab.kicks import load_kick
 from kicklab.kicks.policy import PolicyKick
 from kicklab.kicks.residual import ResidualKick, combine, own_tensors, pack_base
 from kicklab.profiles import Profile
+from kicklab.robot import WORLD_VERSION
 
 SEEDS = (3, 4)
 
@@ -27,6 +28,7 @@ def plain_kick_file(folder) -> tuple[dict, dict, object]:
 
     tensors, meta = read_kick_file(bundled_kicks()["ppo"])
     tensors, meta = own_tensors(tensors), {k: v for k, v in meta.items() if k != "base"}
+    meta["world"] = WORLD_VERSION  # a kick file of this kicklab (``ppo`` itself is carried)
     stats = (tensors["obs_rms.mean"].numpy(), tensors["obs_rms.var"].numpy())
     own = {k: v for k, v in tensors.items() if not k.startswith("obs_rms")}
     path = folder / "plain.kick"
@@ -151,7 +153,7 @@ def test_nested_bases_play_without_their_files(ppo_file, tmp_path):
     folder.mkdir()
     _residual_file(folder / "inner.kick", *ppo_file, _reach(folder))
     outer_reach = folder / "outer.toml"
-    outer_reach.write_text('name = "o"\nbase = "inner.kick"\nreach_ref = 0.2\n'
+    outer_reach.write_text('name = "o"\nworld = 2\nbase = "inner.kick"\nreach_ref = 0.2\n'
                            'reach_span = 0.05\n[gain]\nrle3 = 0.05\n')
     path = tmp_path / "outer.kick"
     _residual_file(path, *ppo_file, outer_reach)
@@ -186,8 +188,8 @@ def test_a_residual_kick_packs_to_the_base_it_carries(ppo_file, tmp_path):
 def _reach(folder) -> object:
     shutil.copy(plain_kick_file(folder)[2], folder / "base.kick")
     path = folder / "reach.toml"
-    path.write_text('name = "r"\nbase = "base.kick"\nreach_ref = 0.2\nreach_span = 0.05\n'
-                    '[gain]\nrle4 = 0.1\n')
+    path.write_text('name = "r"\nworld = 2\nbase = "base.kick"\nreach_ref = 0.2\n'
+                    'reach_span = 0.05\n[gain]\nrle4 = 0.1\n')
     return path
 
 

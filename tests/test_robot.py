@@ -33,7 +33,7 @@ def test_joint_counts_and_names():
                                        ("lle6", -45, 25), ("rae2", -95, 1), ("lae2", -1, 95),
                                        ("rle4", -130, 1), ("rle7", -1, 70), ("he1", -120, 120)])
 def test_limits(eff, lo, hi):
-    """Joint limits are SimSpark's (side-dependent for rolls)."""
+    """Joint limits are SimSpark's (side-dependent for rolls, mirrored between sides)."""
     j = NAOTOE.joint(eff)
     assert (j.lower_deg, j.upper_deg) == (lo, hi)
     assert j.max_speed == pytest.approx(MAX_SPEED) and MAX_SPEED == pytest.approx(6.1395447)
@@ -55,15 +55,48 @@ def test_urdf_is_generated_from_spec(spec):
     assert urdf_path(spec.urdf_file).read_text() == to_urdf(spec)
 
 
-def test_mirror_table():
-    """Mirror maps left<->right; pitch joints keep their sign, roll and yaw joints flip."""
+def test_mirror_table_follows_simspark_for_the_legs():
+    """The leg's pitch, toe and hip yaw-pitch joints mirror with +1, its roll joints with -1
+    (SimSpark's rule); the head yaw maps onto itself with -1."""
     m = NAOTOE.mirror
-    assert m["rle3"] == ("lle3", 1) and m["lle2"] == ("rle2", -1) and m["rle6"] == ("lle6", -1)
-    assert m["rae2"] == ("lae2", -1) and m["he1"] == ("he1", -1) and m["rle7"] == ("lle7", 1)
-    for eff, (other, sign) in m.items():
-        a, b = NAOTOE.joint(eff), NAOTOE.joint(other)
-        lim = (a.lower_deg, a.upper_deg) if sign > 0 else (-a.upper_deg, -a.lower_deg)
-        assert lim == (b.lower_deg, b.upper_deg)
+    assert m["rle3"] == ("lle3", 1) and m["lle1"] == ("rle1", 1) and m["rle7"] == ("lle7", 1)
+    assert m["lle2"] == ("rle2", -1) and m["rle6"] == ("lle6", -1) and m["he1"] == ("he1", -1)
+
+
+def test_leg_roll_joints_share_an_axis():
+    """As in SimSpark, lle2/rle2 and lle6/rle6 have the same axis, so +10 deg on both hip
+    rolls moves both feet the same way, to the robot's left (-x)."""
+    assert NAOTOE.joint("lle2").axis == NAOTOE.joint("rle2").axis == (0.0, 1.0, 0.0)
+    assert NAOTOE.joint("lle6").axis == NAOTOE.joint("rle6").axis
+    c, body, links, joints = _load(NAOTOE)
+    before = {f: np.array(c.getLinkState(body, links[f])[0]) for f in ("lfoot", "rfoot")}
+    for eff in ("lle2", "rle2"):
+        c.resetJointState(body, joints[eff], math.radians(10.0))
+    moved = {f: np.array(c.getLinkState(body, links[f])[0]) - before[f] for f in before}
+    c.disconnect()
+    assert moved["lfoot"][0] == pytest.approx(moved["rfoot"][0], abs=1e-9)
+    assert moved["lfoot"][0] < -0.03  # +x is the robot's right
+
+
+@pytest.mark.parametrize("seed", [0, 1, 2])
+def test_a_pose_and_its_mirror_are_mirror_images(seed):
+    """A random pose and its mirror by ``RobotSpec.mirror`` (other side's joint, sign) put
+    every link at the mirror image (x negated) of its twin's position."""
+    rng = np.random.default_rng(seed)
+    q = {j.effector: rng.uniform(max(j.lower, -0.6), min(j.upper, 0.6)) for j in NAOTOE.joints}
+    mirrored = {other: sign * q[eff] for eff, (other, sign) in NAOTOE.mirror.items()}
+    positions = []
+    for pose in (q, mirrored):
+        c, body, links, joints = _load(NAOTOE)
+        for eff, angle in pose.items():
+            c.resetJointState(body, joints[eff], angle)
+        positions.append({n: np.array(c.getLinkState(body, i)[0]) for n, i in links.items()})
+        c.disconnect()
+    twin = {n: ("r" + n[1:] if n[0] == "l" else "l" + n[1:]) if n[0] in "lr" else n
+            for n in positions[0]}
+    for name, pos in positions[0].items():
+        np.testing.assert_allclose(positions[1][twin[name]], pos * [-1, 1, 1], atol=1e-9,
+                                   err_msg=name)
 
 
 def _load(spec):

@@ -23,7 +23,7 @@ import numpy as np
 from kicklab.errors import KicklabError
 from kicklab.layout import ActionMap, obs_fields
 from kicklab.paths import data_path
-from kicklab.robot import RobotSpec, get_robot
+from kicklab.robot import WORLD_VERSION, RobotSpec, get_robot
 from kicklab.scenario import KICK_CYCLES
 
 
@@ -228,7 +228,8 @@ def keyframe_from_raw(path: Path, raw: dict) -> KeyframeKick:
     for key in ("name", "robot", "phase"):
         if key not in raw:
             raise _fail(path, key, "missing field")
-    unknown = set(raw) - {"name", "robot", "description", "phase", "made_by", "reach_ref"}
+    unknown = set(raw) - {"name", "robot", "description", "phase", "made_by", "reach_ref",
+                          "world"}
     if unknown:
         raise _fail(path, sorted(unknown)[0], "unknown field")
     spec = get_robot(str(raw["robot"]))
@@ -256,16 +257,26 @@ def bundled_kicks() -> dict[str, Path]:
     return {p.stem: p for p in [*sorted(folder.glob("*.toml")), *sorted(folder.glob("*.kick"))]}
 
 
+def toml_world(path: Path) -> int:
+    """The world version a TOML kick file was made in (its ``world``; absent = 1)."""
+    from kicklab.kicks.carried import world_of
+
+    return world_of(tomllib.loads(Path(path).read_text()))
+
+
 def kick_task(kick: Kick) -> str:
     """The task a kick was made for: "multidir" or "straight" (a keyframe kick's)."""
     return getattr(kick, "meta", {}).get("task") or "straight"
 
 
-def load_kick(ref: str, robot: str | None = None, trust: bool = False) -> Kick:
+def load_kick(ref: str, robot: str | None = None, trust: bool = False,
+              world: int = WORLD_VERSION) -> Kick:
     """A bundled kick by name or a kick file by path; checks it is for ``robot``.
 
     ``.kick`` files are trained kicks (``PolicyKick``); an SB3 ``.zip`` is read
-    only with ``trust=True``, since loading it unpickles Python objects.
+    only with ``trust=True``, since loading it unpickles Python objects.  A file made
+    in an older world than ``world`` (this one, unless a kick file of another world
+    loads it as its base) is carried into it (``kicklab.kicks.carried``).
     """
     bundled = bundled_kicks()
     path = bundled.get(ref) or Path(ref)
@@ -275,11 +286,13 @@ def load_kick(ref: str, robot: str | None = None, trust: bool = False) -> Kick:
     if path.suffix in (".kick", ".zip"):
         from kicklab.kicks.policy import PolicyKick  # torch is imported for trained kicks only
 
-        kick = PolicyKick.from_file(path, trust=trust)
+        kick = PolicyKick.from_file(path, trust=trust, world=world)
     else:
+        from kicklab.kicks.carried import carry
         from kicklab.kicks.reach import is_reach_file, read_reach
 
         kick = read_reach(path, trust) if is_reach_file(path) else read_keyframe(path)
+        kick = carry(kick, toml_world(path), world)
     if robot is not None and kick.robot != get_robot(robot).name:
         raise KicklabError(f"kick {kick.name!r} is for robot {kick.robot!r}, not {robot!r}")
     return kick

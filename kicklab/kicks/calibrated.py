@@ -37,6 +37,7 @@ from kicklab.kickfile import (
     save_kick_file,
 )
 from kicklab.kicks import bundled_kicks
+from kicklab.kicks.carried import unwrap, world_of
 from kicklab.kicks.residual import BASE_PREFIX, own_tensors
 from kicklab.kicks.residual import CALIBRATION_PREFIX as PREFIX
 from kicklab.layout import DISTANCE_SCALE, ActionMap, obs_fields, task_columns
@@ -251,7 +252,7 @@ def sample_commands(env, kick, seeds: Sequence[int], commands: Sequence[Sequence
                     features: Sequence[str] = FEATURES) -> CommandSamples:
     """Play ``kick`` in ``env`` on every seed with every command (direction deg, distance m);
     ``features`` name the observation fields recorded at the first cycle."""
-    if isinstance(kick, CalibratedKick):
+    if isinstance(unwrap(kick), CalibratedKick):
         raise KicklabError(f"{kick.name} is calibrated already (it would override the commands); "
                            "sample the kick it calibrates")
     from kicklab.episodes import run_episode
@@ -279,5 +280,5 @@ def write_calibrated(source, out, model: CommandModel, info: Mapping[str, Any],
     policy = {k: v for k, v in own_tensors(tensors).items() if k not in (OBS_RMS_MEAN, OBS_RMS_VAR)}
     base = {k: v for k, v in tensors.items() if k.startswith(BASE_PREFIX)}
     entry = {"features": list(features), "fall_value": model.fall_value, **info}
-    save_kick_file(out, policy, {**meta, "calibration": entry}, normaliser_stats(tensors),
-                   {**base, **model.tensors()})
+    meta = {**meta, "world": world_of(meta), "calibration": entry}  # the source's world
+    save_kick_file(out, policy, meta, normaliser_stats(tensors), {**base, **model.tensors()})

@@ -32,7 +32,7 @@ from kicklab.kickfile import (
     read_kick_file,
 )
 from kicklab.layout import DISTANCE_SCALE, LAYOUT_VERSION, ActionMap, task_columns
-from kicklab.robot import get_robot
+from kicklab.robot import WORLD_VERSION, get_robot
 
 ACTIVATIONS: dict[str, type[torch.nn.Module]] = {"tanh": torch.nn.Tanh, "relu": torch.nn.ReLU}
 
@@ -71,9 +71,11 @@ class PolicyKick:
         self._fixed = straight_inputs(self.robot) if meta.get("task") == "straight" else None
 
     @classmethod
-    def from_file(cls, path: str | Path, trust: bool = False):
+    def from_file(cls, path: str | Path, trust: bool = False, world: int = WORLD_VERSION):
         """The kick of a ``.kick`` file (or, trusted, an SB3 ``.zip``) for this layout: a
-        ``PolicyKick``, or a ``ResidualKick`` on the base the file carries."""
+        ``PolicyKick``, or a ``ResidualKick`` on the base the file carries; a file made in
+        an older world than ``world`` (this one, unless a kick file of another world loads
+        it as its base) is carried into it (``kicklab.kicks.carried``)."""
         from kicklab.kicks.residual import ResidualKick, own_tensors, unpack_base
 
         tensors, meta = read_kick_file(path, trust=trust)
@@ -81,15 +83,20 @@ class PolicyKick:
             raise KicklabError(f"kick file {path} uses observation layout "
                                f"{meta['layout_version']}; this kicklab uses layout "
                                f"{LAYOUT_VERSION}: retrain the kick")
+        from kicklab.kicks.carried import carry, world_of
+
+        made_in = world_of(meta)
         if "base" not in meta:
-            return calibrate(cls(own_tensors(tensors), meta), tensors, meta, path)
+            return carry(calibrate(cls(own_tensors(tensors), meta), tensors, meta, path),
+                         made_in, world)
         try:
-            base = unpack_base(tensors, meta["base"])
+            base = unpack_base(tensors, meta["base"], world=made_in)
         except (KeyError, TypeError, tomllib.TOMLDecodeError) as e:
             raise KicklabError(f"kick file {path}: its base kick is damaged ({e!r})") from None
         except KicklabError as e:
             raise KicklabError(f"kick file {path}: its base kick: {e}") from None
-        return calibrate(ResidualKick(base, cls(own_tensors(tensors), meta)), tensors, meta, path)
+        kick = ResidualKick(base, cls(own_tensors(tensors), meta))
+        return carry(calibrate(kick, tensors, meta, path), made_in, world)
 
     def reset(self, actions: ActionMap) -> None:
         """Check that the env maps actions as the kick was trained with."""

@@ -59,6 +59,7 @@ from pathlib import Path
 import numpy as np
 
 from kicklab.errors import KicklabError
+from kicklab.kicks.carried import unwrap
 from kicklab.kicks.residual import ResidualKick, combine
 from kicklab.layout import DISTANCE_SCALE, ActionMap, obs_fields, task_columns
 from kicklab.robot import get_robot
@@ -72,7 +73,7 @@ REACH_KEYS = ("reach_ref", "reach_span", "gain")
 AIM_TABLES = ("aim_left", "aim_right", "shorten")
 #: a distance field: (lo, hi) in m, or a curve ((distance m, value 0..1), ...)
 Spec = tuple[float, float] | tuple[tuple[float, float], ...]
-KEYS = {"name", "robot", "description", "made_by", "base", "aim_full", "aim_distances",
+KEYS = {"name", "robot", "description", "made_by", "world", "base", "aim_full", "aim_distances",
         "residual_distances", *REACH_KEYS, *AIM_TABLES}
 
 
@@ -128,9 +129,13 @@ class ReachKick:
         self.reach_ref, self.reach_span = reach_ref, reach_span
         self.gains, self.base_path, self.description = dict(gains), base_path, description
         self.aim = aim or Aim()
-        if self.aim.residual is not None and not isinstance(base, ResidualKick):
+        if self.aim.residual is not None and not isinstance(unwrap(base), ResidualKick):
             raise KicklabError(f"reach kick {name!r}: residual_distances needs a residual "
                                f"base kick, {base.name!r} is not one")
+        if self.aim.residual is not None and unwrap(base) is not base:
+            raise KicklabError(f"reach kick {name!r}: residual_distances scales its base's "
+                               f"residual, and {base.name!r} was made in an older world: "
+                               "give the reach file the base's world (no 'world' key)")
         aims = any(getattr(self.aim, t) for t in AIM_TABLES) or self.aim.residual is not None
         base_task = getattr(base, "meta", {}).get("task") or "straight"
         self.meta = {"name": name, "robot": self.robot,
@@ -225,10 +230,12 @@ def is_reach_file(path: Path) -> bool:
 def read_reach(path: Path, trust: bool = False) -> ReachKick:
     """The reach kick of ``path`` with its base kick loaded (``trust`` as in ``load_kick``)."""
     from kicklab.kicks import load_kick
+    from kicklab.kicks.carried import world_of
 
     raw = tomllib.loads(path.read_text())
     base_file = base_file_of(path, raw)
-    return reach_from_raw(path, raw, load_kick(str(base_file), trust=trust), base_file)
+    base = load_kick(str(base_file), trust=trust, world=world_of(raw))  # in the file's world
+    return reach_from_raw(path, raw, base, base_file)
 
 
 def base_file_of(path: Path, raw: dict) -> Path:
@@ -263,7 +270,7 @@ def reach_from_raw(path: Path, raw: dict, base, base_file: Path | None = None) -
         raise _fail(path, "robot", f"{raw['robot']!r}, but the base kick is for {base.robot!r}")
     gains = _gains(path, "gain", raw["gain"], base.robot) if "gain" in raw else {}
     aim = _aim(path, raw, base.robot)
-    if aim.residual is not None and not isinstance(base, ResidualKick):
+    if aim.residual is not None and not isinstance(unwrap(base), ResidualKick):
         raise _fail(path, "residual_distances", f"needs a residual base kick, {raw['base']} "
                     "is not one")
     return ReachKick(str(raw["name"]), base, gains, ref, span, base_file,

@@ -30,6 +30,7 @@ import torch
 
 from kicklab.errors import KicklabError
 from kicklab.layout import ActionMap
+from kicklab.robot import WORLD_VERSION
 
 CALIBRATION_PREFIX = "calibration/"  #: a calibrated kick's command model (kicks.calibrated)
 BASE_PREFIX = "base/"  #: tensor-name prefix of the base kick's tensors in a kick file
@@ -49,7 +50,9 @@ class ResidualEnv(gym.Wrapper):
 
     def __init__(self, env: gym.Env, base) -> None:
         super().__init__(env)
-        self.base = base.base if isinstance(base, ResidualKick) else base
+        from kicklab.kicks.carried import residual_base
+
+        self.base = residual_base(base)
         self._obs: np.ndarray | None = None
         self._cycle = 0
 
@@ -126,29 +129,40 @@ def pack_base(path: Path, nested: bool = False) -> tuple[dict[str, torch.Tensor]
 
 
 def unpack_base(tensors: Mapping[str, torch.Tensor], spec: Mapping[str, Any],
-                prefix: str = BASE_PREFIX):
-    """The base kick that ``pack_base`` stored (its tensors named under ``prefix``)."""
-    from kicklab.kicks import keyframe_from_raw
-    from kicklab.kicks.policy import PolicyKick
-    from kicklab.kicks.reach import reach_from_raw
+                prefix: str = BASE_PREFIX, world: int = WORLD_VERSION):
+    """The base kick that ``pack_base`` stored (its tensors named under ``prefix``), as it
+    plays in the ``world`` of the kick file that packs it (carried if it is another)."""
+    from kicklab.kicks.carried import carry
 
     kind = spec.get("kind") if isinstance(spec, Mapping) else None
     if kind not in BASE_KINDS:
         raise KicklabError(f"residual kick: unknown base kind {kind!r} (known: "
                            f"{', '.join(BASE_KINDS)})")
+    kick, own_world = _unpack(tensors, spec, kind, prefix)
+    return carry(kick, own_world, world)
+
+
+def _unpack(tensors, spec, kind: str, prefix: str):
+    """(the packed kick in its own world, that world)."""
+    from kicklab.kicks import keyframe_from_raw
+    from kicklab.kicks.carried import world_of
+    from kicklab.kicks.policy import PolicyKick
+    from kicklab.kicks.reach import reach_from_raw
+
     if kind in ("policy", "residual"):
         deeper = prefix + BASE_PREFIX
         own = {k[len(prefix):]: v for k, v in tensors.items()
                if k.startswith(prefix) and not k.startswith(deeper)}
-        policy = PolicyKick(own, spec["meta"])
+        policy, world = PolicyKick(own, spec["meta"]), world_of(spec["meta"])
         if kind == "policy":
-            return policy
-        return ResidualKick(unpack_base(tensors, spec["base"], deeper), policy)
+            return policy, world
+        return ResidualKick(unpack_base(tensors, spec["base"], deeper, world), policy), world
     where = Path(f"{spec.get('name', 'base')} (inside the kick file)")
     raw = tomllib.loads(str(spec["toml"]))
+    world = world_of(raw)
     if kind == "keyframe":
-        return keyframe_from_raw(where, raw)
-    return reach_from_raw(where, raw, unpack_base(tensors, spec["base"], prefix))
+        return keyframe_from_raw(where, raw), world
+    return reach_from_raw(where, raw, unpack_base(tensors, spec["base"], prefix, world)), world
 
 
 def own_tensors(tensors: Mapping[str, torch.Tensor]) -> dict[str, torch.Tensor]:

@@ -1,0 +1,143 @@
+"""Invariants of carrying kicks between worlds (the left leg roll axes of world 1 and 2)."""
+
+from __future__ import annotations
+
+import re
+
+import numpy as np
+import pytest
+import torch
+
+from kicklab.env import make_env
+from kicklab.episodes import run_episode
+from kicklab.errors import KicklabError
+from kicklab.kickfile import read_kick_file
+from kicklab.kicks import bundled_kicks, load_kick
+from kicklab.kicks.carried import (
+    CARRIED,
+    CarriedKick,
+    carried_columns,
+    carry_action,
+    carry_weights,
+    unwrap,
+    world_of,
+)
+from kicklab.kicks.policy import build_actor
+from kicklab.layout import obs_fields
+from kicklab.robot import WORLD_VERSION, get_robot
+
+
+@pytest.fixture(scope="module")
+def env():
+    """A NAOToe straight-kick env."""
+    e = make_env("naotoe", "straight")
+    yield e
+    e.close()
+
+
+def _world1_keyframe(tmp_path) -> str:
+    """The bundled keyframe kick written as a world-1 file: lle2 / lle6 negated, no world."""
+    text = bundled_kicks()["keyframe"].read_text()
+    text = re.sub(r"^world = .*\n", "", text, flags=re.M)
+
+    def negate(m):
+        return re.sub(r"angle = (-?[0-9.]+)", lambda a: f"angle = {-float(a.group(1))}",
+                      m.group(0))
+
+    text = re.sub(r"joints\.lle[26] = \{[^}]*\}", negate, text)
+    path = tmp_path / "old.toml"
+    path.write_text(text)
+    return str(path)
+
+
+def test_a_world1_file_plays_as_its_world2_twin(env, tmp_path):
+    """The keyframe kick as a world-1 file is carried and acts like the bundled world-2 file:
+    the same actions on every cycle and the same episode."""
+    old, new = load_kick(_world1_keyframe(tmp_path)), load_kick("keyframe")
+    assert isinstance(old, CarriedKick) and not isinstance(new, CarriedKick)
+    a, b = run_episode(env, old, 4), run_episode(env, new, 4)
+    assert a.distance == pytest.approx(b.distance, abs=1e-6) and a.fell == b.fell
+    obs, _ = env.reset(seed=4)
+    old.reset(env.actions)
+    new.reset(env.actions)
+    for cycle in range(12):
+        np.testing.assert_allclose(old.act(obs, cycle), new.act(obs, cycle), atol=1e-6)
+
+
+def test_carrying_an_action_twice_gives_it_back(env):
+    """The world change is its own inverse: carrying an action twice returns it (targets
+    inside both ranges), and only the carried joints' angle entries change."""
+    _, legs = carried_columns("naotoe")
+    rng = np.random.default_rng(0)
+    for _ in range(20):
+        action = rng.uniform(-0.5, 0.5, env.action_space.shape).astype(np.float32)
+        once = carry_action(action, env.actions, legs)
+        np.testing.assert_allclose(carry_action(once, env.actions, legs), action, atol=1e-6)
+        changed = np.flatnonzero(np.abs(once - action) > 1e-9)
+        assert set(changed) <= {2 * k for k in legs}
+
+
+def test_the_carried_columns_are_the_left_rolls_angles_and_rates():
+    """The observation columns carried are lle2 / lle6's angles and rates, for both robots."""
+    for robot in ("naotoe", "nao"):
+        spec = get_robot(robot)
+        legs = [j.effector for j in spec.leg_joints]
+        cols, picks = carried_columns(robot)
+        field = obs_fields(spec)["legs"]
+        assert [legs[k] for k in picks] == list(CARRIED)
+        assert cols == [field.start + k for k in picks] + \
+            [field.start + len(legs) + k for k in picks]
+
+
+def test_bundled_trained_kicks_are_carried_and_new_files_say_their_world():
+    """The bundled trained kicks were made in world 1 and load carried; the bundled keyframe
+    kicks are world-2 files."""
+    for name, path in bundled_kicks().items():
+        kick = load_kick(name)
+        if path.suffix == ".kick":
+            assert world_of(read_kick_file(path)[1]) == 1 and isinstance(kick, CarriedKick)
+            assert unwrap(kick) is kick.inner
+        else:
+            assert not isinstance(kick, CarriedKick), name
+    assert WORLD_VERSION == 2
+
+
+@pytest.mark.parametrize("world", [0, 3, "two", True, 1.5])
+def test_a_world_kicklab_does_not_know_is_an_error(world):
+    """A kick file's world must be one this kicklab knows."""
+    with pytest.raises(KicklabError, match="world"):
+        world_of({"name": "k", "world": world})
+
+
+def test_a_toml_kick_of_an_unknown_world_is_one_line(tmp_path, runner):
+    """A TOML kick with world = 7 is a one-line error from the CLI."""
+    from kicklab.cli import cli
+    from tests.commands.checks import assert_one_line_error
+
+    text = bundled_kicks()["keyframe"].read_text().replace("world = 2", "world = 7")
+    (tmp_path / "k.toml").write_text(text)
+    result = runner.invoke(cli, ["render", "o.mp4", "--kick", str(tmp_path / "k.toml")])
+    assert_one_line_error(result, "world = 7")
+
+
+def test_carried_weights_start_a_run_where_the_kick_was():
+    """A world-1 network re-expressed for world 2: its value is the same on the carried
+    observation, every action but the carried angles is the same, and those are negated and
+    scaled (exactly so for a weight shift onto the left leg)."""
+    tensors, meta = read_kick_file(bundled_kicks()["ppo-nao"])
+    cols, legs = carried_columns(meta["robot"])
+    new = carry_weights(tensors, meta["robot"])
+    obs = np.random.default_rng(1).normal(size=tensors["obs_rms.mean"].shape[0])
+    flipped = obs.copy()
+    flipped[cols] = -flipped[cols]
+
+    def outputs(t, o):
+        z = (o - t["obs_rms.mean"].numpy()) / np.sqrt(t["obs_rms.var"].numpy() + 1e-8)
+        z = torch.as_tensor(np.clip(z, -10, 10), dtype=torch.float32)
+        return build_actor(t, meta["activation"])(z).detach().numpy()
+
+    before, after = outputs(tensors, obs), outputs(new, flipped)
+    rows = [2 * k for k in legs]
+    keep = [i for i in range(len(before)) if i not in rows]
+    np.testing.assert_allclose(after[keep], before[keep], atol=1e-5)
+    assert all(np.sign(after[r]) == -np.sign(before[r]) for r in rows if abs(before[r]) > 1e-3)
