@@ -333,33 +333,33 @@ def replay(log: CommandLog, ball: BallCommand = BallCommand(NO_BALL),
     ``on_cycle(world, row)`` sees the world after each row (e.g. to render it)."""
     from kicklab.simspark import SimSparkSession
 
-    session = SimSparkSession(log.robot, physics)
+    agent = SimSparkSession(log.robot, physics)
     try:
-        return _play(session, log, ball, ball_commands or {}, on_cycle)
+        return _play(agent, log, ball, ball_commands or {}, on_cycle)
     finally:
-        session.close()
+        agent.close()
 
 
-def _play(session, log: CommandLog, ball: BallCommand, commands: dict[int, BallCommand],
+def _play(agent, log: CommandLog, ball: BallCommand, commands: dict[int, BallCommand],
           on_cycle) -> Trace:
-    world, effectors = session.world, [j.effector for j in session.spec.joints]
-    session.beam(*START_XY, 0.0)
-    session.move_ball(*ball.pos, velocity=ball.vel)
+    world, effectors = agent.world, [j.effector for j in agent.spec.joints]
+    agent.beam(*START_XY, 0.0)
+    agent.move_ball(*ball.pos, velocity=ball.vel)
     zero = dict.fromkeys(effectors, 0.0)
     for _ in range(SETTLE_CYCLES):
-        session.step(zero)
+        agent.step(zero)
     samples = [_sample(world)]
     for row in range(LAST_ROW):
         if row - 1 in commands:  # sent with row - 1, shows in row + 1
-            session.move_ball(*commands[row - 1].pos, velocity=commands[row - 1].vel)
+            agent.move_ball(*commands[row - 1].pos, velocity=commands[row - 1].vel)
         velocities = log.velocities[row] if row < len(log) else np.zeros(len(effectors))
-        session.step(dict(zip(effectors, velocities.tolist())))
+        agent.step(dict(zip(effectors, velocities.tolist())))
         samples.append(_sample(world))
         if on_cycle is not None:
             on_cycle(world, row + 1)
     trace = _trace(samples, {r + 2 for r in commands})
     trace.ball_vel_cmd = _last_velocity(commands)
-    trace.joint_names = tuple(j.perceptor for j in session.spec.joints)
+    trace.joint_names = tuple(j.perceptor for j in agent.spec.joints)
     return trace
 
 
