@@ -80,10 +80,3 @@ def check_frames_dir(directory: str | os.PathLike) -> Path:
         raise KicklabError(f"cannot write frames into {str(directory)!r}: {why.lower()}")
     return directory
 
-
-def user_file_mode() -> int:
-    """The mode a new file gets from the user's umask (0o666 & ~umask): what ``open``
-    would give it, where ``mkstemp`` gives 0o600."""
-    mask = os.umask(0)
-    os.umask(mask)
-    return 0o666 & ~mask

@@ -21,6 +21,7 @@ from types import TracebackType
 import cv2
 import numpy as np
 
+from kicklab.atomic import user_file_mode
 from kicklab.bullet import pybullet
 from kicklab.errors import KicklabError
 from kicklab.outputs import (  # noqa: F401  (re-exported: the checks are render's too)
@@ -31,7 +32,6 @@ from kicklab.outputs import (  # noqa: F401  (re-exported: the checks are render
     check_frames_dir,
     check_size,
     check_writable,
-    user_file_mode,
 )
 from kicklab.world import World
 

@@ -360,7 +360,7 @@ def check_run_name(name: str) -> str:
     """``name`` if it is one folder name (the run's folder inside ``--runs-dir``), else a
     ``KicklabError``."""
     bad = not name or name in (".", "..") or name != name.strip() or any(
-        sep in name for sep in ("/", "\\", os.sep, os.altsep or "/")) or "\0" in name
+        c in name for c in ("/", "\\", "\0"))
     if bad:
         raise KicklabError(f"--name {name!r}: a run name is one folder name, without '/', "
                            "'\\' or surrounding spaces, and not '.' or '..'")
