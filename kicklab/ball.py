@@ -75,22 +75,31 @@ class BallSpec:
       rolling faster than 4.2 m/s exceeds (8 m/s is 190 rad/s).
     * Drag is SimSpark's (linear 0.01, angular 5e-5) applied as an external
       force and torque before each physics step, not Bullet's damping.
-    * Bounces on the ground: restitution 0.8 above 0.8 m/s as in SimSpark,
-      solved in closed form by ``BallStep`` (``solve_landing``), not by Bullet,
-      whose 20 ms step bounced the ball back too high (see ``BallStep``).
-      SimSpark's soft ball-ground contact (CFM 0.05) may reach a little less
-      than 0.8 within its step; no SimSpark bounce was measured.
-    * Bounces on the robot: Bullet's restitution 0.8 (ball 0.8 x robot 1.0)
-      above ``bullet_bounce_threshold``.  Bullet tests that threshold, and
-      scales by 0.8, the approach speed *after* this step's gravity, i.e.
-      ``g * dt`` (0.196 m/s at one substep) faster than ODE does.
+    * Bounces on the ground: above 0.8 m/s as in SimSpark, but with the
+      restitution the server's ball shows, not its bounce parameter 0.8: its
+      soft contact (CFM 0.05, ERP 0.5) returns less.  ``restitution`` 0.68 is
+      fitted to the recorded drop M10a (first apex 0.213 against 0.207 m) and
+      checked on M10b (0.391 against 0.390 m), at 2 substeps; solved in closed
+      form by ``BallStep`` (``solve_landing``), not by Bullet, whose step bounced
+      the ball back too high (see ``BallStep``).
+    * Bounces on the robot: Bullet's restitution ``robot_restitution`` x the
+      robot's 1.0 above ``bullet_bounce_threshold``, fitted to the recorded
+      rebound off a standing toe M9c (1.82 against 1.81 m/s at 2 substeps) and
+      checked on M9b (0.36 against 0.33 m/s).  Bullet tests that threshold,
+      and scales, the approach speed *after* this step's gravity, i.e.
+      ``g * dt`` faster than ODE does.
     """
 
     radius: float = 0.042
     mass: float = 0.026
     linear_drag: float = 0.01  #: N per m/s
     angular_drag: float = 0.00005  #: N*m per rad/s
-    restitution: float = 0.8
+    #: effective bounce on the ground, fitted to the recorded drop M10a (SimSpark's bounce
+    #: parameter is 0.8, but its soft contact, CFM 0.05, returns ~0.60 of the speed)
+    restitution: float = 0.68
+    #: effective bounce on the robot (Bullet multiplies it by the robot's 1.0), fitted to
+    #: the recorded rebound off a standing toe M9c
+    robot_restitution: float = 0.85
     bounce_velocity: float = 0.8  #: m/s; slower impacts do not bounce
     friction: float = BULLET_MAX_FRICTION
     rest_height: float = 0.04027  #: ball centre at rest on the ground (SimSpark), m
@@ -147,7 +156,7 @@ def add_ball(client, spec: BallSpec) -> int:
                                   basePosition=[0, 0, spec.rest_height])
     client.setCollisionFilterGroupMask(ball, -1, BALL, ROBOT | GROUND_BALL | GOALS)
     client.changeDynamics(ball, -1, linearDamping=0.0, angularDamping=0.0,
-                          lateralFriction=spec.friction, restitution=spec.restitution,
+                          lateralFriction=spec.friction, restitution=spec.robot_restitution,
                           maxJointVelocity=spec.max_spin)
     if spec.soft_contact:
         client.changeDynamics(ball, -1, contactStiffness=spec.robot_stiffness,

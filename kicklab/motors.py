@@ -1,10 +1,16 @@
-"""SimSpark hinge effectors (hingeeffector.cpp) and the agent-side angle controller.
+"""SimSpark hinge effectors (hingeeffector.cpp), their ODE stops, the angle controller.
 
 A command is a target angular velocity per joint that persists until the next
 command, clamped to the joint's max speed, realized with at most 10 N*m.  A
 command is applied ``command_delay`` cycles after it is given: SimSpark's
 pipeline is ``command_delay = 1``, so a command answering percept k first shows
 in percept k + 2 (40 ms).  ``0`` applies it to the very next step (k + 1).
+
+The stops are ODE's hinge limits as SimSpark sets them (stop ERP 0.8, bounce 1, stop CFM
+1e-8): checked at the start of a step, a joint at or past a stop is driven back inside at
+the larger of 0.8 x its overshoot per step and its approach speed (bounce 1), with no force
+bound; between stops the joint is free.  Bullet's own limit constraint is switched off
+(it holds a joint pinned, and flips it when hit hard).
 """
 
 from __future__ import annotations
@@ -14,6 +20,49 @@ from collections import deque
 import numpy as np
 
 from kicklab.robot import MAX_TORQUE, RobotSpec
+
+STOP_ERP = 0.8  #: SimSpark's setStopERP
+STOP_BOUNCE = 1.0  #: SimSpark's setBounce at the stops
+#: N*m: an ODE stop is a constraint without a force bound; this bound is far above what
+#: the motors (10 N*m) or a kick's contacts ask of a stop in one cycle
+STOP_TORQUE = 1000.0
+
+
+class JointStops:
+    """ODE's hinge stops with SimSpark's settings, applied once per 20 ms step."""
+
+    def __init__(self, spec: RobotSpec, dt: float, erp: float = STOP_ERP,
+                 bounce: float | None = STOP_BOUNCE) -> None:
+        """``bounce`` None: no stops here (Bullet's own limits act instead)."""
+        self.enabled = bounce is not None
+        self.lower = np.array([j.lower for j in spec.joints])
+        self.upper = np.array([j.upper for j in spec.joints])
+        self.gain, self.bounce = erp / dt, bounce or 0.0
+        self._free = [MAX_TORQUE] * len(spec.joints)
+
+    def apply(self, motor: np.ndarray, angles: np.ndarray | None,
+              rates: np.ndarray | None) -> tuple[np.ndarray, list[float]]:
+        """Velocity targets and force bounds for this step: the motor's, except at a stop.
+
+        At a stop the joint returns at ``c`` = max(ERP x overshoot / dt, bounce x approach
+        speed); a motor that already drives it back faster keeps its own target and torque.
+        """
+        if angles is None or not self.enabled:
+            return motor, self._free
+        high, low = angles >= self.upper, angles <= self.lower
+        if not (high.any() or low.any()):
+            return motor, self._free
+        targets, forces = motor.copy(), list(self._free)
+        for i in np.flatnonzero(high | low):
+            if high[i]:
+                c = max(self.gain * (angles[i] - self.upper[i]), self.bounce * max(rates[i], 0.0))
+                if motor[i] > -c:
+                    targets[i], forces[i] = -c, STOP_TORQUE
+            else:
+                c = max(self.gain * (self.lower[i] - angles[i]), self.bounce * max(-rates[i], 0.0))
+                if motor[i] < c:
+                    targets[i], forces[i] = c, STOP_TORQUE
+        return targets, forces
 
 
 class HingeMotors:

@@ -71,6 +71,8 @@ class SensorReader:
         self.sensor_links = {s.name: world.link_index[s.body] for s in spec.force_sensors}
         self._link_sensor = {v: k for k, v in self.sensor_links.items()}
         self.last_angles: np.ndarray | None = None
+        #: joint rates (rad/s) at the last percept, spec order (the stops' bounce reads them)
+        self.last_rates: np.ndarray | None = None
         #: (velocity, rotation) of the torso at the last cycles, oldest first, at most 3
         self._history: list[tuple[Vec3, tuple]] = []
         # client functions bound once (BulletClient resolves each attribute per call)
@@ -84,22 +86,25 @@ class SensorReader:
     def reset(self) -> None:
         """Forget velocity history (after a beam or a state restore)."""
         self.last_angles = None
+        self.last_rates = None
         self._history.clear()
 
     def snapshot(self) -> tuple:
         """The reader's history (last angles, torso velocities), for ``restore``."""
-        return self.last_angles, list(self._history)
+        return self.last_angles, self.last_rates, list(self._history)
 
     def restore(self, snap: tuple) -> None:
         """Return to a history taken by ``snapshot``."""
-        self.last_angles, history = snap
+        self.last_angles, self.last_rates, history = snap
         self._history = list(history)
 
     def read(self) -> Percept:
         """The percept of the current state."""
         w = self.world
-        angles = np.array([s[0] for s in self._joint_states(w.robot, w.joint_ids)])
+        states = self._joint_states(w.robot, w.joint_ids)
+        angles = np.array([s[0] for s in states])
         self.last_angles = angles
+        self.last_rates = np.array([s[1] for s in states])
         (px, py, pz), quat = self._pose(w.robot)
         m = self._matrix(quat)
         v, (ox, oy, oz) = self._velocity(w.robot)

@@ -21,7 +21,7 @@ from kicklab.ball import (
 )
 from kicklab.bullet import c_stdout_silenced, connect, pybullet
 from kicklab.guard import PhysicsGuard
-from kicklab.motors import HingeMotors
+from kicklab.motors import HingeMotors, JointStops
 from kicklab.paths import urdf_path
 from kicklab.robot import RobotSpec
 from kicklab.sensors import Percept, SensorReader
@@ -40,7 +40,7 @@ from kicklab.ball import BALL, GOALS, GROUND_BALL, GROUND_ROBOT, ROBOT  # noqa: 
 class PhysicsSettings:
     """Stepping and solver settings; the defaults are the measured choice (BENCHMARKS.md)."""
 
-    substeps: int = 1
+    substeps: int = 2  #: 10 ms physics steps (BENCHMARKS.md: replays, impacts)
     solver_iterations: int = 50
     global_cfm: float = 1e-5  #: SimSpark's $physicsGlobalCFM
     foot_friction: float = 1.0
@@ -53,6 +53,9 @@ class PhysicsSettings:
     toe_stiffness: float = 9.0e4
     toe_damping: float = 6.0e3
     command_delay: int = 1  #: physics cycles a command waits (SimSpark: 1 -> seen at k+2)
+    #: SimSpark's bouncing stops (``kicklab.motors.JointStops``); False = Bullet's limits,
+    #: the world before 2026-12-23, for comparison only
+    simspark_stops: bool = True
     ball: BallSpec = field(default_factory=BallSpec)
 
 
@@ -85,6 +88,7 @@ class World:
             self._add_field_lines()
         self.joint_ids = [self._joint_index[j.effector] for j in spec.joints]
         self.motors = HingeMotors(spec, self.physics.command_delay)
+        self.stops = JointStops(spec, CYCLE, bounce=1.0 if self.physics.simspark_stops else None)
         self.sensors = SensorReader(self)
         self.time_cycles = 0
         self._ball_step = BallStep(self.client, self.ball, self.ball_ground, self.physics.ball,
@@ -135,6 +139,9 @@ class World:
             self._joint_index[info[1].decode()] = i
             self.link_index[info[12].decode()] = i
         c.changeDynamics(robot, -1, linearDamping=0.0, angularDamping=0.0)
+        if self.physics.simspark_stops:  # the stops are kicklab.motors.JointStops
+            for i in range(c.getNumJoints(robot)):
+                c.changeDynamics(robot, i, jointLimitForce=0.0)
         for link in self.link_index.values():
             c.setCollisionFilterGroupMask(robot, link, ROBOT, GROUND_ROBOT | BALL | GOALS)
             c.changeDynamics(robot, link, lateralFriction=self.physics.foot_friction,
@@ -190,9 +197,11 @@ class World:
     # --- stepping -------------------------------------------------------------------
     def cycle(self) -> Percept:
         """Advance one 20 ms cycle: realize due commands, step physics, read the percept."""
-        velocities = self.motors.realize(self.sensors.last_angles)
+        sensors = self.sensors
+        motor = self.motors.realize(sensors.last_angles)
+        velocities, forces = self.stops.apply(motor, sensors.last_angles, sensors.last_rates)
         self._set_motors(self.robot, self.joint_ids, pybullet.VELOCITY_CONTROL,
-                         targetVelocities=velocities.tolist(), forces=self.motors.forces)
+                         targetVelocities=velocities.tolist(), forces=forces)
         for _ in range(self.physics.substeps):
             self._ball_step.before()
             self._step()

@@ -89,20 +89,21 @@ def test_not_rolling_when_airborne_or_sliding():
 
 
 def test_bounces_above_threshold(world):
-    """A ball hitting the ground at 3 m/s or 1.5 m/s bounces back with 0.8 of its speed."""
-    assert fidelity.ball_bounce(world, 3.0) == pytest.approx(0.8, abs=0.01)
-    assert fidelity.ball_bounce(world, 1.5) == pytest.approx(0.8, abs=0.01)
+    """A ball hitting the ground at 3 m/s or 1.5 m/s bounces back with the set restitution."""
+    e = BallSpec().restitution
+    assert fidelity.ball_bounce(world, 3.0) == pytest.approx(e, abs=0.01)
+    assert fidelity.ball_bounce(world, 1.5) == pytest.approx(e, abs=0.01)
 
 
 def test_landing_conserves_the_rebound():
-    """solve_landing: rebound 0.8 x the impact speed, the ball above ground and rolling after."""
+    """solve_landing: rebound e x the impact speed, the ball above ground and rolling after."""
     spec = BallSpec()
     z0 = spec.rest_height + 0.01
     landing = solve_landing((0.0, 0.0, z0), (1.0, 0.0, -2.0), (0.0, 0.0, 0.0), 0.02, spec)
     v_in = math.sqrt(2.0 ** 2 + 2 * 9.81 * 0.01)
     assert landing.impact_speed == pytest.approx(v_in)
     rest = 0.02 - landing.impact_time
-    assert landing.velocity[2] + 9.81 * rest == pytest.approx(0.8 * v_in)
+    assert landing.velocity[2] + 9.81 * rest == pytest.approx(spec.restitution * v_in)
     assert landing.position[2] > spec.rest_height
     r = spec.radius
     slip = landing.velocity[0] - r * landing.spin[1]

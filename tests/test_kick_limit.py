@@ -5,6 +5,7 @@ import pytest
 
 from benchmarks.ball_flight import ball_world
 from benchmarks.kick_limit import Chain, ball_end, swing_peak
+from kicklab.ball import BallSpec
 from kicklab.robot import NAOTOE
 
 
@@ -58,7 +59,7 @@ def test_dropped_ball_settles_alike_at_1_and_8_substeps():
     rest = 0.04027
     assert settled1 < 1.0 and settled8 < 1.0
     assert abs(apex1 - apex8) < 0.015
-    assert np.sqrt((apex8 - rest) / (0.15 - rest)) == pytest.approx(0.8, abs=0.05)
+    assert np.sqrt((apex8 - rest) / (0.15 - rest)) == pytest.approx(BallSpec().restitution, abs=0.05)
 
 
 def test_flying_a_rolling_ball_matches_roll_out():
