@@ -17,6 +17,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from kicklab.ball import BallSpec
 from kicklab.robot import MAX_SPEED, get_robot
 from kicklab.world import CYCLE, GRAVITY, PhysicsSettings, World
 
@@ -227,9 +228,10 @@ def measure(substeps: int = 1) -> list[Row]:
         z = ball_rest_height(world)
         rows.append(Row("ball rest centre height (m)", z, SIMSPARK_BALL_REST_Z,
                         _abs(0.0002)(z, SIMSPARK_BALL_REST_Z), "{:.5f}", "±0.2 mm"))
-        for v, ref in ((3.0, 0.8), (1.5, 0.8), (0.5, 0.0)):
+        e = BallSpec().restitution  # fitted to the server's recorded drops (BENCHMARKS.md)
+        for v, ref in ((3.0, e), (1.5, e), (0.5, 0.0)):
             got = ball_bounce(world, v)
-            rows.append(Row(f"ball bounce ratio, impact {v} m/s (ball.rsg value, not measured)",
+            rows.append(Row(f"ball bounce ratio, impact {v} m/s (restitution fitted to M10a)",
                             got, ref, _abs(0.02)(got, ref), "{:.3f}", "±0.02"))
         rows.append(Row("ball dropped from 0.15 m: at rest after (s)", ball_drop(world)[1],
                         None, None, "{:.2f}", "info"))

@@ -82,7 +82,7 @@ def contact_sample(world) -> tuple[float, float]:
 def record_kick(kick_name: str, seed: int, physics: PhysicsSettings | None = None):
     """Play one episode; (state at the trigger, commands from it on, the result)."""
     env = make_env("naotoe", "straight", physics=physics)
-    world, scen = env.unwrapped.world, env.unwrapped.scenario
+    world = env.unwrapped.world
     kick = load_kick(kick_name, "naotoe")
     log, state = [], {}
     command = world.motors.command

@@ -75,31 +75,29 @@ class BallSpec:
       rolling faster than 4.2 m/s exceeds (8 m/s is 190 rad/s).
     * Drag is SimSpark's (linear 0.01, angular 5e-5) applied as an external
       force and torque before each physics step, not Bullet's damping.
-    * Bounces on the ground: above 0.8 m/s as in SimSpark, but with the
-      restitution the server's ball shows, not its bounce parameter 0.8: its
-      soft contact (CFM 0.05, ERP 0.5) returns less.  ``restitution`` 0.68 is
-      fitted to the recorded drop M10a (first apex 0.213 against 0.207 m) and
-      checked on M10b (0.391 against 0.390 m), at 2 substeps; solved in closed
-      form by ``BallStep`` (``solve_landing``), not by Bullet, whose step bounced
-      the ball back too high (see ``BallStep``).
-    * Bounces on the robot: Bullet's restitution ``robot_restitution`` x the
-      robot's 1.0 above ``bullet_bounce_threshold``, fitted to the recorded
-      rebound off a standing toe M9c (1.82 against 1.81 m/s at 2 substeps) and
-      checked on M9b (0.36 against 0.33 m/s).  Bullet tests that threshold,
-      and scales, the approach speed *after* this step's gravity, i.e.
-      ``g * dt`` faster than ODE does.
+    * Bounces: above 0.8 m/s as in SimSpark, but with the restitutions the
+      server's ball shows, not its bounce parameter 0.8 (its soft contact, CFM
+      0.05, ERP 0.5, returns less).  ``restitution`` (on the ground) and
+      ``robot_restitution`` (on the robot; Bullet multiplies it by the robot's
+      1.0) were fitted together with CMA-ES at 2 substeps
+      (``benchmarks/fit_ball.py``) to the recorded drop M10a, the rebound off a
+      standing toe M9c and the slow kick M7a, and checked on M10b, M9b and M7d
+      (BENCHMARKS.md).  Landings on the ground are solved in closed form by
+      ``BallStep`` (``solve_landing``), not by Bullet, whose step bounced the
+      ball back too high.  Bullet tests the bounce threshold on, and scales,
+      the approach speed *after* this step's gravity, ``g * dt`` faster than
+      ODE does.
     """
 
     radius: float = 0.042
     mass: float = 0.026
     linear_drag: float = 0.01  #: N per m/s
     angular_drag: float = 0.00005  #: N*m per rad/s
-    #: effective bounce on the ground, fitted to the recorded drop M10a (SimSpark's bounce
-    #: parameter is 0.8, but its soft contact, CFM 0.05, returns ~0.60 of the speed)
-    restitution: float = 0.68
-    #: effective bounce on the robot (Bullet multiplies it by the robot's 1.0), fitted to
-    #: the recorded rebound off a standing toe M9c
-    robot_restitution: float = 0.85
+    #: effective bounce on the ground, fitted (SimSpark's bounce parameter is 0.8, but its
+    #: soft contact, CFM 0.05, returns ~0.60 of the speed)
+    restitution: float = 0.684
+    #: effective bounce on the robot (Bullet multiplies it by the robot's 1.0), fitted
+    robot_restitution: float = 0.717
     bounce_velocity: float = 0.8  #: m/s; slower impacts do not bounce
     friction: float = BULLET_MAX_FRICTION
     rest_height: float = 0.04027  #: ball centre at rest on the ground (SimSpark), m

@@ -31,7 +31,10 @@ class GaitParams:
     lift: float = 0.015  #: how much the swing foot is lifted, m
     lift_phase: float = 0.0  #: lift lags the sway by this fraction of a period
     arm_pitch_deg: float = -90.0  #: shoulder pitch of both arms (arms hang down)
-    arm_roll_deg: float = 8.0  #: arms away from the body (the shoulder-roll stops hold them at 1)
+    #: arms pressed into their shoulder-roll stops, 1 deg in (negative = in): where every
+    #: bundled kick was made (until world 3 the stops held both arms there, whatever was
+    #: asked).  Held 1 deg out by the motors instead, keyframe-reach fell 65 in 100, not 15
+    arm_roll_deg: float = -1.0
 
 
 #: per-robot gait changes: NAO (flat feet, no toes) fell in 2 of 100 seeded 30 s step-in-place
@@ -87,7 +90,9 @@ class PoseBuilder:
             self._set(q, f"{side}le2", -shift)
             self._set(q, f"{side}le6", shift)
             self._set(q, f"{side}ae1", math.radians(params.arm_pitch_deg))
-            self._set(q, f"{side}ae2", -mirror * math.radians(params.arm_roll_deg))
+            # both shoulder rolls share an axis (+ = to the robot's left): out is + on the left
+            # (the range clips "in" at the stops: left -1..95, right -95..1)
+            self._set(q, f"{side}ae2", mirror * math.radians(params.arm_roll_deg))
         return np.clip(q, self.lower, self.upper)
 
     def _set(self, q: np.ndarray, effector: str, value: float) -> None:

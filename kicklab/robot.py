@@ -7,13 +7,12 @@ values are given; the left side's bodies and anchors are their mirror image (x
 negated).  Left joint axes: a pitch, toe or hip yaw-pitch axis (one with an
 x-component) is reflected like a pseudo-vector, as in SimSpark (a pure x axis
 stays; hip yaw-pitch's (-0.7071, 0, 0.7071) becomes (-0.7071, 0, -0.7071)).  The
-leg's roll joints (hip roll, ankle roll) keep the right side's axis, as in
-SimSpark, so the same command on both hip rolls moves both feet to the same
-side; their limits are mirrored (hip roll: right -45..25, left -25..45).  The
-arms' roll and yaw axes are still reflected (SimSpark keeps them too: ``LEFT_AXIS_AS_RIGHT``
-says which joints follow SimSpark so far; with the arms' axes as SimSpark's, the
-scenario's walk-in turned 45 degrees, not yet understood).  ``RobotSpec.mirror``
-gives, per joint, the sign that mirrors a pose with these axes.
+roll and yaw joints (hip roll, ankle roll, shoulder roll, elbow yaw, elbow roll;
+``LEFT_AXIS_AS_RIGHT``) keep the right side's axis, as in SimSpark, so the same
+command on both hip rolls moves both feet to the same side; their limits are
+mirrored (hip roll: right -45..25, left -25..45; shoulder roll: right -95..1,
+left -1..95).  ``RobotSpec.mirror`` gives, per joint, the sign that mirrors a
+pose with these axes.
 
 This module holds data only; the URDF (``kicklab.urdf``) and every runtime
 lookup are derived from it.
@@ -34,12 +33,15 @@ MAX_SPEED = math.pi * 351.77 / 180.0
 MAX_TORQUE = 10.0
 #: Length of the NAOToe toe box along y, m (naorobottypes.rb ToeLength).
 TOE_LENGTH = 0.035517656
-#: Version of the joint conventions: 2 = the leg roll joints of both sides share an axis, as
-#: in SimSpark; 1 = kicklab before 2026-12-20, which reflected the left hip and ankle roll
-#: axes (kick files made then say so and are carried over: ``kicklab.kicks.carried``).
-WORLD_VERSION = 2
-#: left joints (NAO names without the side) whose axis is the right side's (SimSpark's rsg)
-LEFT_AXIS_AS_RIGHT = ("HipRoll", "AnkleRoll")
+#: Version of the joint conventions: 3 = every roll and yaw joint of both sides shares an
+#: axis, as in SimSpark; 2 = kicklab before 2026-12-23, which reflected the left shoulder
+#: roll, elbow yaw and elbow roll axes; 1 = before 2026-12-20, which also reflected the left
+#: hip and ankle roll axes (kick files made then say so and are carried over:
+#: ``kicklab.kicks.carried``).
+WORLD_VERSION = 3
+#: left joints (NAO names without the side) whose axis is the right side's (SimSpark's rsg):
+#: the legs' since world 2, the arms' since world 3
+LEFT_AXIS_AS_RIGHT = ("HipRoll", "AnkleRoll", "ShoulderRoll", "ElbowYaw", "ElbowRoll")
 
 
 @dataclass(frozen=True)

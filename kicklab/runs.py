@@ -235,8 +235,8 @@ class RunFolder:
 
         tensors, meta = check_init(profile, self.trust, path)
         tensors = own_tensors(tensors)  # a residual kick's base is not the policy's
-        if world_of(meta) < WORLD_VERSION:  # made when the left roll axes were mirrored
-            tensors = carry_weights(tensors, profile.robot)
+        if world_of(meta) < WORLD_VERSION:  # made when some left axes were mirrored
+            tensors = carry_weights(tensors, profile.robot, world_of(meta))
         load_policy_state(model, tensors, meta)
         if norm.enabled:
             load_obs_stats(norm.rms, tensors)

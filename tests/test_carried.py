@@ -19,6 +19,7 @@ from kicklab.kicks.carried import (
     carried_columns,
     carry_action,
     carry_weights,
+    changed_joints,
     unwrap,
     world_of,
 )
@@ -89,20 +90,41 @@ def test_the_carried_columns_are_the_left_rolls_angles_and_rates():
             [field.start + len(legs) + k for k in picks]
 
 
-def test_bundled_trained_kicks_are_carried_and_new_files_say_their_world():
-    """The bundled trained kicks were made in world 1 and load carried; the bundled keyframe
-    kicks are world-2 files."""
+def test_bundled_kicks_from_older_worlds_are_carried_and_say_their_world():
+    """A bundled kick file from an older world loads carried over exactly the joints changed
+    since; the bundled keyframe kicks are files of this world."""
     for name, path in bundled_kicks().items():
         kick = load_kick(name)
         if path.suffix == ".kick":
-            assert world_of(read_kick_file(path)[1]) == 1 and isinstance(kick, CarriedKick)
-            assert unwrap(kick) is kick.inner
+            made_in = world_of(read_kick_file(path)[1])
+            assert isinstance(kick, CarriedKick) == (made_in < WORLD_VERSION), name
+            if made_in < WORLD_VERSION:
+                assert kick.joints == changed_joints(made_in) and unwrap(kick) is kick.inner
         else:
             assert not isinstance(kick, CarriedKick), name
-    assert WORLD_VERSION == 2
+    assert WORLD_VERSION == 3
 
 
-@pytest.mark.parametrize("world", [0, 3, "two", True, 1.5])
+def test_changed_joints_compose_over_the_worlds_between():
+    """World 1 -> 3 changes the leg rolls and the arms; 2 -> 3 the arms; the same either way."""
+    assert changed_joints(1, 3) == ("lle2", "lle6", "lae2", "lae3", "lae4")
+    assert changed_joints(2, 3) == changed_joints(3, 2) == ("lae2", "lae3", "lae4")
+    assert changed_joints(3, 3) == ()
+
+
+def test_arm_joints_are_carried_in_the_observation_only():
+    """The left arm's carried columns are its angles and rates in the arm field; no action
+    (legs only) changes for them."""
+    spec = get_robot("naotoe")
+    arms = [j.effector for j in spec.joints if j.group == "arm"]
+    field = obs_fields(spec)["arms"]
+    cols, picks = carried_columns("naotoe", ("lae2", "lae3", "lae4"))
+    ks = [arms.index(e) for e in ("lae2", "lae3", "lae4")]
+    assert picks == [] and cols == [field.start + k for k in ks] + \
+        [field.start + len(arms) + k for k in ks]
+
+
+@pytest.mark.parametrize("world", [0, 4, "two", True, 1.5])
 def test_a_world_kicklab_does_not_know_is_an_error(world):
     """A kick file's world must be one this kicklab knows."""
     with pytest.raises(KicklabError, match="world"):
@@ -114,18 +136,18 @@ def test_a_toml_kick_of_an_unknown_world_is_one_line(tmp_path, runner):
     from kicklab.cli import cli
     from tests.commands.checks import assert_one_line_error
 
-    text = bundled_kicks()["keyframe"].read_text().replace("world = 2", "world = 7")
+    text = bundled_kicks()["keyframe"].read_text().replace("world = 3", "world = 7")
     (tmp_path / "k.toml").write_text(text)
     result = runner.invoke(cli, ["render", "o.mp4", "--kick", str(tmp_path / "k.toml")])
     assert_one_line_error(result, "world = 7")
 
 
 def test_carried_weights_start_a_run_where_the_kick_was():
-    """A world-1 network re-expressed for world 2: its value is the same on the carried
-    observation, every action but the carried angles is the same, and those are negated and
-    scaled (exactly so for a weight shift onto the left leg)."""
+    """A world-1 network re-expressed for this world: its value is the same on the carried
+    observation (leg rolls and left arm), every action but the carried angles is the same,
+    and those are negated and scaled (exactly so for a weight shift onto the left leg)."""
     tensors, meta = read_kick_file(bundled_kicks()["ppo-nao"])
-    cols, legs = carried_columns(meta["robot"])
+    cols, legs = carried_columns(meta["robot"], changed_joints(1))
     new = carry_weights(tensors, meta["robot"])
     obs = np.random.default_rng(1).normal(size=tensors["obs_rms.mean"].shape[0])
     flipped = obs.copy()

@@ -59,7 +59,8 @@ def test_dropped_ball_settles_alike_at_1_and_8_substeps():
     rest = 0.04027
     assert settled1 < 1.0 and settled8 < 1.0
     assert abs(apex1 - apex8) < 0.015
-    assert np.sqrt((apex8 - rest) / (0.15 - rest)) == pytest.approx(BallSpec().restitution, abs=0.05)
+    e = BallSpec().restitution
+    assert np.sqrt((apex8 - rest) / (0.15 - rest)) == pytest.approx(e, abs=0.05)
 
 
 def test_flying_a_rolling_ball_matches_roll_out():

@@ -17,7 +17,7 @@ KEYFRAME = str(Path(__file__).resolve().parents[1] / "kicklab" / "kicks" / "keyf
 
 def _write(tmp_path, body: str, base: str = KEYFRAME) -> str:
     path = tmp_path / "reach.toml"
-    path.write_text(f'name = "r"\nworld = 2\nbase = "{base}"\nreach_ref = 0.2\n'
+    path.write_text(f'name = "r"\nworld = 3\nbase = "{base}"\nreach_ref = 0.2\n'
                     f'reach_span = 0.05\n{body}')
     return str(path)
 

@@ -153,7 +153,7 @@ def test_nested_bases_play_without_their_files(ppo_file, tmp_path):
     folder.mkdir()
     _residual_file(folder / "inner.kick", *ppo_file, _reach(folder))
     outer_reach = folder / "outer.toml"
-    outer_reach.write_text('name = "o"\nworld = 2\nbase = "inner.kick"\nreach_ref = 0.2\n'
+    outer_reach.write_text('name = "o"\nworld = 3\nbase = "inner.kick"\nreach_ref = 0.2\n'
                            'reach_span = 0.05\n[gain]\nrle3 = 0.05\n')
     path = tmp_path / "outer.kick"
     _residual_file(path, *ppo_file, outer_reach)
@@ -188,7 +188,7 @@ def test_a_residual_kick_packs_to_the_base_it_carries(ppo_file, tmp_path):
 def _reach(folder) -> object:
     shutil.copy(plain_kick_file(folder)[2], folder / "base.kick")
     path = folder / "reach.toml"
-    path.write_text('name = "r"\nworld = 2\nbase = "base.kick"\nreach_ref = 0.2\n'
+    path.write_text('name = "r"\nworld = 3\nbase = "base.kick"\nreach_ref = 0.2\n'
                     'reach_span = 0.05\n[gain]\nrle4 = 0.1\n')
     return path
 

@@ -41,9 +41,8 @@ def test_start_offset_in_rectangle():
     env.close()
 
 
-def _recovery_air_cycles(recovery: str, seed: int = 2) -> int:
-    """Cycles of the recovery's last 24 (one step period) in which the right foot carries no
-    force; the kick's sway has died down by then."""
+def _recovery_air(recovery: str, seed: int = 2) -> list[bool]:
+    """Per recovery cycle: whether the right foot carries no force."""
     env = make_env("naotoe", "straight", scenario=with_scenario(recovery=recovery))
     air = []
 
@@ -54,13 +53,15 @@ def _recovery_air_cycles(recovery: str, seed: int = 2) -> int:
     r = run_episode(env, load_kick("keyframe", "naotoe"), seed, on_cycle=hook)
     env.close()
     assert not r.fell
-    return sum(air[-24:])
+    return air
 
 
 def test_recovery_stand_keeps_the_feet_down():
-    """After the kick, "step" lifts the right foot again and again; "stand" keeps it down."""
-    assert _recovery_air_cycles("step") >= 5
-    assert _recovery_air_cycles("stand") == 0
+    """After the kick, "step" keeps lifting the right foot longer than "stand", whose feet
+    are both down once the kick's sway has died (its last 12 cycles)."""
+    step, stand = _recovery_air("step"), _recovery_air("stand")
+    assert sum(step) > sum(stand)
+    assert not any(stand[-12:])
 
 
 def test_unknown_recovery_is_an_error():

@@ -47,7 +47,7 @@ def ppo_residual(tmp_path_factory) -> Path:
     folder = tmp_path_factory.mktemp("res")
     tensors, meta, plain = plain_kick_file(folder)
     reach = folder / "reach.toml"
-    reach.write_text(f'name = "r"\nworld = 2\nbase = "{plain.name}"\nreach_ref = 0.2\n'
+    reach.write_text(f'name = "r"\nworld = 3\nbase = "{plain.name}"\nreach_ref = 0.2\n'
                      'reach_span = 0.05\n'
                      '[gain]\nrle4 = 0.1\n')
     own = {k: v for k, v in tensors.items() if not k.startswith("obs_rms")}
@@ -143,7 +143,7 @@ def test_init_from_a_kick_file_may_reset_its_std(quick_run, runner, tmp_path, in
     ref = quick_run / "kick.kick"
     if init == "reach":
         ref = tmp_path / "reach.toml"
-        ref.write_text(f'name = "r"\nworld = 2\nbase = "{quick_run / "kick.kick"}"\n'
+        ref.write_text(f'name = "r"\nworld = 3\nbase = "{quick_run / "kick.kick"}"\n'
                      'reach_ref = 0.2\n'
                        'reach_span = 0.05\n[gain]\nrle1 = 0.1\n')
     result = runner.invoke(cli, [*QUICK, "--name", "s", "--steps", "128", "--init", str(ref),
@@ -157,7 +157,7 @@ def test_init_from_a_kick_file_may_reset_its_std(quick_run, runner, tmp_path, in
 def test_init_from_a_reach_kick_starts_from_its_base_weights(quick_run, runner, tmp_path):
     """--init with a reach kick on a trained kick loads the base's weights, then clones."""
     reach = tmp_path / "reach.toml"
-    reach.write_text(f'name = "r"\nworld = 2\nbase = "{quick_run / "kick.kick"}"\n'
+    reach.write_text(f'name = "r"\nworld = 3\nbase = "{quick_run / "kick.kick"}"\n'
                      'reach_ref = 0.2\n'
                      'reach_span = 0.05\n[gain]\nrle1 = 0.1\n')
     result = runner.invoke(cli, [*QUICK, "--name", "rk", "--steps", "128", "--init", str(reach)])
@@ -183,7 +183,7 @@ def _residual_run(runner, tmp_path: Path, quick_run: Path, name: str) -> Path:
     """A quick residual run ``runs/<name>`` on a reach kick (named "r") on the quick run's
     kick; the reach file's path."""
     reach = tmp_path / "reach.toml"
-    reach.write_text(f'name = "r"\nworld = 2\nbase = "{quick_run / "kick.kick"}"\n'
+    reach.write_text(f'name = "r"\nworld = 3\nbase = "{quick_run / "kick.kick"}"\n'
                      'reach_ref = 0.2\n'
                      'reach_span = 0.05\n[gain]\nrle1 = 0.1\n')
     result = runner.invoke(cli, [*QUICK, "--name", name, "--steps", "128", "--init", str(reach),
@@ -237,7 +237,7 @@ def test_a_reach_kick_on_a_residual_kick_starts_a_residual_run(runner, tmp_path,
     src.mkdir()
     shutil.copy(ppo_residual, src / "res.kick")
     reach = src / "on_res.toml"
-    reach.write_text('name = "x"\nworld = 2\nbase = "res.kick"\n[aim_left]\nrle2 = 0.1\n')
+    reach.write_text('name = "x"\nworld = 3\nbase = "res.kick"\n[aim_left]\nrle2 = 0.1\n')
     result = runner.invoke(cli, [*QUICK, "--name", "rr", "--steps", "128", "--init", str(reach),
                                  "--set", "residual=true", "--set", "clone_episodes=4",
                                  "--set", "clone_epochs=2"])
