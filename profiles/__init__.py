@@ -153,7 +153,7 @@ class Profile:
     accuracy_weight: float = 100.0
     """Weight of the accuracy term (multidir; the paper's a1 = 100)."""
 
-    physics_substeps: int = 1
+    physics_substeps: int = PhysicsSettings().substeps
     """Physics substeps per 20 ms cycle (``kicklab.world.PhysicsSettings.substeps``)."""
     start_state_uses: int = 1
     """Resets served by each saved walk-in to the trigger (1 = a fresh walk-in every reset)."""

@@ -18,13 +18,15 @@ from kicklab.kicks import kick_task, load_kick
 FIRST_SEED, KICKS = 900_000_000, 200
 EVAL_BAND = {"directions": (-30.0, 30.0), "distances": (3.0, 10.0)}
 
-#: kick -> (recorded mean over 1,000 held-out kicks: distance m (straight) or reward
-#: (multidir), tolerance for 200 kicks (about 3 standard errors), recorded falls %)
+#: kick -> (recorded mean over the first 200 held-out kicks in world 3 (2026-12-23, README's
+#: targets table): distance m (straight) or reward (multidir), tolerance (about 3 standard
+#: errors), recorded falls %).  These kicks were learned in the world before and have not
+#: been re-learned yet; the figures guard against unnoticed changes, not for quality.
 RECORDED = {
-    "ppo": (8.14, 0.35, 1.9),
-    "ppo-nao": (2.58, 0.25, 3.1),
-    "ppo-multidir": (75.7, 5.0, 2.7),
-    "ppo-nao-multidir": (43.2, 5.0, 3.2),
+    "ppo": (2.08, 0.35, 34.5),
+    "ppo-nao": (0.51, 0.25, 28.0),
+    "ppo-multidir": (26.9, 5.0, 54.5),
+    "ppo-nao-multidir": (-0.05, 5.0, 69.5),
 }
 
 

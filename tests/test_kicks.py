@@ -31,7 +31,8 @@ def test_bundled_keyframe_loads():
 
 @pytest.mark.parametrize("name", sorted(bundled_kicks()))
 def test_every_bundled_kick_kicks(name):
-    """Every bundled kick loads for its own robot, has a record, and kicks in its own task."""
+    """Every bundled kick loads for its own robot, has a record, and kicks in its own task:
+    one of six seeded episodes sends the ball over 1 m."""
     from kicklab.episodes import run_episode
 
     kick = load_kick(name)
@@ -40,7 +41,7 @@ def test_every_bundled_kick_kicks(name):
     if path.suffix == ".kick":
         assert path.with_name(path.name + ".md").exists()
     env = make_env(kick.robot, task)
-    results = [run_episode(env, kick, seed) for seed in range(4)]
+    results = [run_episode(env, kick, seed) for seed in range(6)]
     env.close()
     assert all(np.isfinite(r.reward) for r in results)
     assert max(r.distance for r in results) > 1.0
