@@ -32,12 +32,12 @@ class JointStops:
     """ODE's hinge stops with SimSpark's settings, applied once per 20 ms step."""
 
     def __init__(self, spec: RobotSpec, dt: float, erp: float = STOP_ERP,
-                 bounce: float | None = STOP_BOUNCE) -> None:
-        """``bounce`` None: no stops here (Bullet's own limits act instead)."""
-        self.enabled = bounce is not None
+                 bounce: float = STOP_BOUNCE, enabled: bool = True) -> None:
+        """``enabled`` False: no stops here (Bullet's own limits act instead)."""
+        self.enabled = enabled
         self.lower = np.array([j.lower for j in spec.joints])
         self.upper = np.array([j.upper for j in spec.joints])
-        self.gain, self.bounce = erp / dt, bounce or 0.0
+        self.gain, self.bounce = erp / dt, bounce
         self._free = [MAX_TORQUE] * len(spec.joints)
 
     def apply(self, motor: np.ndarray, angles: np.ndarray | None,
@@ -52,16 +52,11 @@ class JointStops:
         high, low = angles >= self.upper, angles <= self.lower
         if not (high.any() or low.any()):
             return motor, self._free
-        targets, forces = motor.copy(), list(self._free)
-        for i in np.flatnonzero(high | low):
-            if high[i]:
-                c = max(self.gain * (angles[i] - self.upper[i]), self.bounce * max(rates[i], 0.0))
-                if motor[i] > -c:
-                    targets[i], forces[i] = -c, STOP_TORQUE
-            else:
-                c = max(self.gain * (self.lower[i] - angles[i]), self.bounce * max(-rates[i], 0.0))
-                if motor[i] < c:
-                    targets[i], forces[i] = c, STOP_TORQUE
+        c_high = np.maximum(self.gain * (angles - self.upper), self.bounce * np.maximum(rates, 0.0))
+        c_low = np.maximum(self.gain * (self.lower - angles), self.bounce * np.maximum(-rates, 0.0))
+        back_high, back_low = high & (motor > -c_high), low & (motor < c_low)
+        targets = np.where(back_high, -c_high, np.where(back_low, c_low, motor))
+        forces = np.where(back_high | back_low, STOP_TORQUE, MAX_TORQUE).tolist()
         return targets, forces
 
 

@@ -88,7 +88,7 @@ class World:
             self._add_field_lines()
         self.joint_ids = [self._joint_index[j.effector] for j in spec.joints]
         self.motors = HingeMotors(spec, self.physics.command_delay)
-        self.stops = JointStops(spec, CYCLE, bounce=1.0 if self.physics.simspark_stops else None)
+        self.stops = JointStops(spec, CYCLE, enabled=self.physics.simspark_stops)
         self.sensors = SensorReader(self)
         self.time_cycles = 0
         self._ball_step = BallStep(self.client, self.ball, self.ball_ground, self.physics.ball,
