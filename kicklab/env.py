@@ -103,14 +103,25 @@ class KickEnv(gym.Env):
 
     # --- gymnasium API -----------------------------------------------------------------
     def reset(self, *, seed: int | None = None, options: dict | None = None):
-        """Run the scenario to the trigger; the first learning observation and info."""
+        """Run the scenario to the trigger; the first learning observation and info.
+
+        ``options`` may fix the episode: ``"start"`` (x, y), the torso's start relative to
+        the ball (m), instead of a draw from the start rectangle; ``"desired"`` (direction
+        deg, distance m) of a multi-directional task instead of a draw from its ranges."""
         super().reset(seed=seed)
+        options = options or {}
+        start = options.get("start")
         if self.bank is None:
-            self._walk_in(self.np_random, resample=True)
+            self._walk_in(self.np_random, resample=True, start=start)
+        elif start is not None:
+            raise ValueError("a fixed start needs an env without a start-state bank")
         else:
             key = self._bank_key(seed)
             self._desired = self.task.sample(self.np_random)
             self.bank.start(key, lambda rng: self._walk_in(rng, resample=False))
+        if options.get("desired") is not None and self.task.name == "multidir":
+            direction_deg, distance = options["desired"]
+            self._desired = (math.radians(float(direction_deg)), float(distance))
         self.obs_builder.reset()
         self._counter, self._done = 0, False
         self.world.guard.clear()  # the kick starts: from here every cycle must be physical
@@ -150,12 +161,13 @@ class KickEnv(gym.Env):
         self.world.close()
 
     # --- internals -------------------------------------------------------------------------
-    def _walk_in(self, rng: np.random.Generator, resample: bool) -> None:
-        """Run the scenario to a trigger, retrying; ``resample`` redraws the task each try."""
+    def _walk_in(self, rng: np.random.Generator, resample: bool, start=None) -> None:
+        """Run the scenario to a trigger, retrying; ``resample`` redraws the task each try;
+        ``start`` fixes the torso's start relative to the ball."""
         for _ in range(MAX_RESET_TRIES):
             if resample:
                 self._desired = self.task.sample(self.np_random)
-            if self.scenario.reset(rng):
+            if self.scenario.reset(rng, start):
                 return
         raise RuntimeError("the scenario never reached a kick trigger")
 

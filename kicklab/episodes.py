@@ -31,11 +31,13 @@ class EpisodeResult:
 
 
 def run_episode(env: KickEnv, kick: Kick, seed: int,
-                on_cycle: Callable[[CycleInfo], None] | None = None) -> EpisodeResult:
-    """Reset ``env`` with ``seed``, let ``kick`` act for the learning cycles, return the result."""
+                on_cycle: Callable[[CycleInfo], None] | None = None,
+                options: dict | None = None) -> EpisodeResult:
+    """Reset ``env`` with ``seed`` (and ``options``, see ``KickEnv.reset``), let ``kick`` act
+    for the learning cycles, return the result."""
     env.scenario.hook = on_cycle
     try:
-        obs, _ = env.reset(seed=seed)
+        obs, _ = env.reset(seed=seed, options=options)
         start = env.scenario.start_offset.copy()
         kick.reset(env.actions)
         cycle, done = 0, False

@@ -94,12 +94,17 @@ class KickScenario:
         self.start_offset = np.zeros(2)  #: where the torso was beamed, relative to the ball
 
     # --- phases ------------------------------------------------------------------------
-    def reset(self, rng: np.random.Generator) -> bool:
-        """Beam, init, step in place until the trigger; False if it fell or never triggered."""
+    def reset(self, rng: np.random.Generator, start=None) -> bool:
+        """Beam, init, step in place until the trigger; False if it fell or never triggered.
+
+        ``start`` (x, y) fixes the torso's start relative to the ball; by default it is
+        drawn from the start rectangle (the draw is made either way, so a fixed start
+        leaves the rest of the episode's random stream as it was)."""
         p, w = self.params, self.world
         self.cycle, self.trigger_cycle = 0, None
         w.set_pose(self.stand)
-        self.start_offset = np.array([rng.uniform(*p.start_x), rng.uniform(*p.start_y)])
+        drawn = np.array([rng.uniform(*p.start_x), rng.uniform(*p.start_y)])
+        self.start_offset = drawn if start is None else np.array(start, dtype=float)
         w.beam(*self.start_offset, 0.0)
         w.place_ball(0.0, 0.0)
         self.ball_start = np.zeros(2)

@@ -50,7 +50,7 @@ class NoisyKick:
     entries, even indices) or "speeds" (the max-speed entries, odd indices).
     """
 
-    def __init__(self, kick: Kick, std: float, seed: int, on: str = "all") -> None:
+    def __init__(self, kick: Kick, std: float, seed: int | list[int], on: str = "all") -> None:
         if on not in NOISE_ON:
             raise KicklabError(f"noise on {on!r}: choose one of {', '.join(NOISE_ON)}")
         self.kick, self.std, self.on = kick, float(std), on

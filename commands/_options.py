@@ -1,0 +1,51 @@
+"""Options shared by several commands: one decorator each, the same choices everywhere.
+
+Nothing here imports physics, so ``kicklab --help`` and every command's ``--help`` stay fast.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable
+
+import click
+
+ROBOT_NAMES = ("naotoe", "nao")
+TASK_NAMES = ("straight", "multidir")
+
+
+def robot_option(default: str | None = "naotoe") -> Callable:
+    """``--robot naotoe|nao`` (``default`` None: the kick's own robot)."""
+    return click.option("--robot", type=click.Choice(ROBOT_NAMES), default=default,
+                        show_default=default is not None,
+                        help="Robot model" + ("" if default else " (default: the kick's)") + ".")
+
+
+def task_option(default: str | None = None) -> Callable:
+    """``--task straight|multidir`` (default: the kick's own task)."""
+    return click.option("--task", type=click.Choice(TASK_NAMES), default=default,
+                        help="Kick task (default: the kick's own).")
+
+
+def multi_dir_option() -> Callable:
+    """``--multi-dir``: the multi-directional task (direction and distance as inputs)."""
+    return click.option("--multi-dir", is_flag=True,
+                        help="the multi-directional task (direction and distance as inputs)")
+
+
+def seed_option(default: int = 0, help_text: str = "Seed of the first episode.") -> Callable:
+    """``--seed N`` (N >= 0)."""
+    return click.option("--seed", type=click.IntRange(min=0), default=default,
+                        show_default=True, help=help_text)
+
+
+def workers_option(default: int = 2) -> Callable:
+    """``--workers N``: processes that play episodes."""
+    return click.option("--workers", type=click.IntRange(min=1), default=default,
+                        show_default=True, help="Worker processes that play episodes.")
+
+
+def trust_option() -> Callable:
+    """``--trust``: allow kick files that need unpickling."""
+    return click.option("--trust", is_flag=True,
+                        help="Allow a kick file that needs unpickling (an SB3 .zip that does "
+                             "not load as weights); only for files you trust.")
