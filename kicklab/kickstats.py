@@ -76,7 +76,8 @@ RECORD_FIELDS = ("seed", "start_x", "start_y", "desired_direction_deg", "desired
 
 def record_row(r: EpisodeResult) -> dict:
     """One episode as a flat CSV row."""
-    return {"seed": r.seed, "start_x": float(r.start_offset[0]), "start_y": float(r.start_offset[1]),
+    return {"seed": r.seed, "start_x": float(r.start_offset[0]),
+            "start_y": float(r.start_offset[1]),
             "desired_direction_deg": r.desired_direction_deg,
             "desired_distance": r.desired_distance, "distance": r.distance,
             "direction_deg": r.direction_deg, "ball_x": float(r.ball_end[0]),
