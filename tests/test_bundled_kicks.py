@@ -1,8 +1,8 @@
 """Slow checks (``pytest -m slow``): the bundled trained kicks still kick as their records say.
 
 Each bundled kick plays 200 held-out kicks (seeds from 900,000,000, never used in training,
-the evaluation band of the multi-directional task) and must stay near the figure its
-record (``kicklab/kicks/<name>.kick.md``, README) gives for 1,000 such kicks: a change to
+the evaluation band of the multi-directional task) and must stay near the figure recorded
+for it in world 3 (BENCHMARKS.md, README's tables, ``kicklab/kicks/<name>.kick.md``): a change to
 the world, the observation or the kick files that moves a bundled kick shows up here.
 """
 
@@ -18,9 +18,9 @@ from kicklab.kicks import kick_task, load_kick
 FIRST_SEED, KICKS = 900_000_000, 200
 EVAL_BAND = {"directions": (-30.0, 30.0), "distances": (3.0, 10.0)}
 
-#: kick -> (recorded mean over the first 200 held-out kicks in world 3 (2026-12-23, README's
-#: targets table): distance m (straight) or reward (multidir), tolerance (about 3 standard
-#: errors), recorded falls %).  These kicks were learned in the world before and have not
+#: kick -> (recorded mean over the first 200 held-out kicks in world 3 (2026-12-23, BENCHMARKS.md
+#: and README's tables): distance m (straight) or reward (multidir), tolerance (about 3 standard
+#: errors), recorded falls %).  These kicks were learned in world 1 and have not
 #: been re-learned yet; the figures guard against unnoticed changes, not for quality.
 RECORDED = {
     "ppo": (2.08, 0.35, 34.5),
