@@ -20,15 +20,14 @@ import argparse
 
 import numpy as np
 
-from benchmarks.fidelity import ball_drop
 from kicklab.env import make_env
 from kicklab.episodes import run_episode
+from kicklab.fidelity import FLIGHT_SECONDS as SECONDS
+from kicklab.fidelity import ball_world, drop_test, fly
 from kicklab.kicks import load_kick
-from kicklab.robot import NAOTOE
-from kicklab.world import CYCLE, PhysicsSettings, World
+from kicklab.world import CYCLE
 
 FIRST_SEED = 900_000_000
-SECONDS = 8.0
 SUBSTEPS = (1, 8)
 
 
@@ -56,33 +55,6 @@ def kicked_balls(ref: str, seeds: list[int]) -> list[tuple[np.ndarray, np.ndarra
         out.append((pos - best["origin"], vel, spin, best["after"], result.distance))
     env.close()
     return out
-
-
-def fly(world: World, pos: np.ndarray, vel: np.ndarray, spin: np.ndarray, cycles: int) -> float:
-    """Horizontal distance from the origin after flying this ball alone for ``cycles``."""
-    world.place_ball(float(pos[0]), float(pos[1]), float(pos[2]), tuple(vel), tuple(spin))
-    for _ in range(cycles):
-        world.cycle()
-    end, _, _ = world.ball_state()
-    return float(np.hypot(end[0], end[1]))
-
-
-def ball_world(substeps: int) -> World:
-    """A world whose robot stands far from the origin, for flying balls alone."""
-    world = World(NAOTOE, PhysicsSettings(substeps=substeps))
-    world.beam(-10.0, 0.0)
-    return world
-
-
-def drop_test(substeps: int, height: float = 0.15) -> tuple[list[float], float]:
-    """(first bounce apexes of a ball dropped from ``height``, m; seconds until it rests)."""
-    world = ball_world(substeps)
-    rest = world.physics.ball.rest_height
-    z, settled = ball_drop(world, height, SECONDS)
-    world.close()
-    apexes = [z[i] for i in range(1, len(z) - 1)
-              if z[i - 1] < z[i] >= z[i + 1] and z[i] > rest + 1e-3]
-    return apexes[:4], settled
 
 
 def main() -> None:

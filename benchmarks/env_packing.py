@@ -22,7 +22,7 @@ import numpy as np
 
 from benchmarks.pool import ideal_action
 from kicklab.env import make_env
-from kicklab.profiles import load_profile
+from kicklab.profile import load_profile
 
 
 def block_rate(envs: list[gym.Env], rng: np.random.Generator, seconds: float) -> float:

@@ -24,7 +24,7 @@ from pathlib import Path
 
 import numpy as np
 
-from benchmarks.trained_kicks import FIRST_SEED, kick_rows_parallel
+from benchmarks.trained_kicks import FIRST_SEED, kick_results
 from kicklab.runs import RunFolder
 
 #: name -> the --set values that make it from the ``straight`` profile
@@ -62,11 +62,10 @@ def thirds(rows: list[dict], minutes: float) -> list[tuple[float, float, float]]
 
 def held_out(kick: Path, episodes: int) -> tuple[float, float, float]:
     """(mean distance, falls %, mean reward) of a straight kick on held-out seeds, 2 processes."""
-    seeds = list(range(FIRST_SEED, FIRST_SEED + episodes))
-    rows = kick_rows_parallel(str(kick), "naotoe", "straight", seeds)
-    d = np.array([r[0] for r in rows])
-    return float(d.mean()), 100.0 * float(np.mean([r[2] for r in rows])), \
-        float(np.mean([r[1] for r in rows]))
+    rows = kick_results(str(kick), episodes, FIRST_SEED)
+    d = np.array([r.distance for r in rows])
+    return float(d.mean()), 100.0 * float(np.mean([r.fell for r in rows])), \
+        float(np.mean([r.reward for r in rows]))
 
 
 def main() -> None:

@@ -29,27 +29,21 @@ import numpy as np
 import pybullet
 from pybullet_utils.bullet_client import BulletClient
 
-from benchmarks.ball_flight import SECONDS, ball_world, fly
 from kicklab.env import make_env
 from kicklab.episodes import run_episode
+from kicklab.fidelity import FLIGHT_SECONDS as SECONDS
+from kicklab.fidelity import ball_world
+from kicklab.fidelity import launch_distance as ball_end
 from kicklab.kicks import load_kick
 from kicklab.paths import urdf_path
 from kicklab.robot import MAX_SPEED, MAX_TORQUE, NAOTOE
-from kicklab.world import CYCLE, World
+from kicklab.world import World
 
 SPEEDS = (4.0, 5.0, 6.0, 7.0, 8.0, 10.0, 12.0)
 ELEVATIONS = (0.0, 10.0, 20.0, 30.0, 45.0)
 RESTITUTION = 0.8
 SWING_JOINTS = ("rle3", "rle4", "rle5", "rle7")  #: right hip pitch, knee, ankle pitch, toe
 FORWARD = np.array([0.0, 1.0, 0.0])  #: the robot's forward in its torso frame (body +y)
-
-
-def ball_end(world: World, speed: float, elevation_deg: float) -> float:
-    """Distance (m) of the ball from its start 8 s after a launch at this speed and angle."""
-    e = np.radians(elevation_deg)
-    start = np.array([0.0, 0.0, world.physics.ball.rest_height])
-    velocity = np.array([speed * np.cos(e), 0.0, speed * np.sin(e)])
-    return fly(world, start, velocity, np.zeros(3), int(SECONDS / CYCLE))
 
 
 def slowest_launch(world: World, elevation_deg: float, target: float) -> float:

@@ -50,8 +50,8 @@ from stable_baselines3.common.vec_env import SubprocVecEnv, VecMonitor, VecNorma
 from kicklab.env import make_env
 from kicklab.errors import KicklabError
 from kicklab.kickfile import load_policy_state
-from kicklab.profiles import Profile, load_profile
-from kicklab.runs import RunFolder, check_init, kick_ref, load_obs_stats
+from kicklab.profile import Profile, load_profile
+from kicklab.runs import RunFolder
 from kicklab.training import (
     Normaliser,
     PolicySnapshot,
@@ -60,6 +60,7 @@ from kicklab.training import (
     ppo_kwargs,
     train_run,
 )
+from kicklab.warmstart import check_init, kick_ref, load_obs_stats
 
 
 def ideal_action(rng: np.random.Generator, space) -> np.ndarray:
@@ -158,7 +159,8 @@ class _WallClock(BaseCallback):
 
 def run_subproc(profile: Profile, minutes: float) -> Row:
     """SB3 PPO on SubprocVecEnv (its wall time is ``learn``'s: the envs were built before)."""
-    fns = [functools.partial(pool_env, profile.env_kwargs(), i) for i in range(profile.envs)]
+    fns = [functools.partial(pool_env, profile.env_kwargs(), profile.base_kick, i)
+           for i in range(profile.envs)]
     venv = VecMonitor(SubprocVecEnv(fns, start_method="forkserver"))
     if profile.normalize_obs:
         venv = VecNormalize(venv, norm_reward=False)

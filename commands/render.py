@@ -120,7 +120,9 @@ def command(out: Path, kick_ref: str, robot: str, task: str | None, seed: int, e
 
     kick = load_kick(kick_ref, robot, trust=trust)
     task = _task_for(kick, kick_ref, task)
-    env = make_env(robot, task, with_field=True)
+    from kicklab.mirror import kick_leg
+
+    env = make_env(robot, task, with_field=True, leg=kick_leg(kick))  # a left kick: its world
     console = Console()
     try:
         renderer = Renderer(env.world, size=size, camera=camera)

@@ -60,7 +60,7 @@ def _duration(seconds: float) -> str:
 
 def _resolve(profile, multi_dir, robot, overrides):
     """Load the profile (default by robot and task) and apply the flags."""
-    from kicklab.profiles import load_profile
+    from kicklab.profile import load_profile
 
     task = "multidir" if multi_dir else None
     if profile is None:
@@ -87,7 +87,7 @@ def _command_line() -> str:
 
 
 def _open_run(resume, profile, multi_dir, robot, name, runs_dir, overrides, settings, trust):
-    from kicklab.profiles import RESUMABLE
+    from kicklab.profile import RESUMABLE
     from kicklab.runs import RunFolder
 
     command = _command_line()
@@ -151,7 +151,7 @@ def command(profile, multi_dir, robot, envs, workers, steps, hours, seed, name, 
     overrides = {"envs": envs, "workers": workers, "steps": steps, "hours": hours, "seed": seed,
                  "init": init, "checkpoint_minutes": checkpoint_minutes,
                  "collect_during_update": collect_during_update}
-    from kicklab.profiles import parse_settings
+    from kicklab.profile import parse_settings
 
     run = _open_run(resume, profile, multi_dir, robot, name, runs_dir, overrides,
                     parse_settings(settings), trust)

@@ -35,7 +35,7 @@ class OneLineError(click.ClickException):
     def show(self, file=None) -> None:
         """Print ``error: <message>`` on stderr (ignores ``file``, like rich's stderr)."""
         message = " ".join(str(self.message).split())
-        Console(stderr=True, highlight=False, soft_wrap=True).print(
+        Console(stderr=True, highlight=False, soft_wrap=True, emoji=False).print(
             f"[bold red]error:[/] {escape(message)}")
 
 

@@ -16,8 +16,11 @@ import numpy as np
 
 from kicklab.errors import KicklabError
 from kicklab.layout import ActionMap, ObservationBuilder, obs_fields
+from kicklab.mirror import check_leg
 from kicklab.rewards import (
     MULTIDIR_WEIGHTS,
+    STRAIGHT_DIRECTION,
+    STRAIGHT_DISTANCE,
     STRAIGHT_WEIGHTS,
     credit_on_fall,
     multidir_terms,
@@ -30,8 +33,12 @@ from kicklab.startbank import StartBank
 from kicklab.world import CYCLE, PhysicsSettings, World
 
 TASKS = ("straight", "multidir")
-STRAIGHT_DIRECTION, STRAIGHT_DISTANCE = 0.0, 20.0
 MAX_RESET_TRIES = 20
+
+
+class NoKickTrigger(RuntimeError):
+    """Every walk-in of a reset fell or never reached a kick trigger (e.g. a start on the
+    ball)."""
 
 
 @dataclass(frozen=True)
@@ -72,8 +79,11 @@ class KickEnv(gym.Env):
                  physics: PhysicsSettings | None = None, directions=(-45.0, 45.0),
                  distances=(3.0, 10.0), reward_weights: dict[str, float] | None = None,
                  with_field: bool = False, render_mode: str | None = None,
-                 start_state_uses: int = 1, fall_credit: float = 1.0) -> None:
+                 start_state_uses: int = 1, fall_credit: float = 1.0,
+                 leg: str | None = None) -> None:
         self.spec_robot = get_robot(robot)
+        if leg is not None:  # the kicking leg, over the scenario's (kicklab.mirror)
+            scenario = replace(scenario or ScenarioParams(), leg=check_leg(leg))
         self.task = TaskParams(check_task(task), tuple(directions), tuple(distances),
                                dict(reward_weights or {}))
         self.world = World(self.spec_robot, physics, with_field=with_field or bool(render_mode))
@@ -169,7 +179,7 @@ class KickEnv(gym.Env):
                 self._desired = self.task.sample(self.np_random)
             if self.scenario.reset(rng, start):
                 return
-        raise RuntimeError("the scenario never reached a kick trigger")
+        raise NoKickTrigger("the scenario never reached a kick trigger")
 
     def _bank_key(self, seed: int | None) -> int:
         """The walk-in of this reset: seeds ``k * uses .. k * uses + uses - 1`` share walk-in k;
@@ -214,18 +224,11 @@ class KickEnv(gym.Env):
 
 
 def make_env(robot: str = "naotoe", task: str = "straight", with_field: bool = False,
-             base_kick: str | None = None, **kwargs) -> gym.Env:
+             **kwargs) -> KickEnv:
     """A KickEnv; unknown robot or task names raise KicklabError listing the valid ones.
 
-    With ``base_kick`` (a kick name or file) the env adds that kick's action to each action
-    it is given (``kicklab.kicks.residual.ResidualEnv``, for residual training)."""
-    env = KickEnv(robot=robot, task=task, with_field=with_field, **kwargs)
-    if base_kick is None:
-        return env
-    from kicklab.kicks import load_kick
-    from kicklab.kicks.residual import ResidualEnv
-
-    return ResidualEnv(env, load_kick(base_kick, robot))
+    (Training a residual kick wraps it with the base kick: ``kicklab.training.training_env``.)"""
+    return KickEnv(robot=robot, task=task, with_field=with_field, **kwargs)
 
 
 def with_scenario(params: ScenarioParams | None = None, **changes) -> ScenarioParams:

@@ -4,12 +4,14 @@ from __future__ import annotations
 
 from collections.abc import Callable
 from dataclasses import dataclass
+from typing import TYPE_CHECKING
 
 import numpy as np
 
-from kicklab.env import KickEnv
-from kicklab.kicks import Kick
-from kicklab.scenario import CycleInfo
+if TYPE_CHECKING:  # the result record stays light: importing it loads no physics
+    from kicklab.env import KickEnv
+    from kicklab.kicks import Kick
+    from kicklab.scenario import CycleInfo
 
 
 @dataclass

@@ -17,8 +17,10 @@ from __future__ import annotations
 
 import multiprocessing as mp
 import signal
-from collections.abc import Callable, Iterable, Iterator
+from collections.abc import Callable, Iterable, Iterator, Mapping
 from dataclasses import dataclass, field
+
+import numpy as np
 
 from kicklab.episodes import EpisodeResult
 
@@ -62,6 +64,7 @@ class KickInfo:
     robot: str
     task: str
     trust: bool = False
+    leg: str = "right"  #: the kicking leg: the env is the mirror image for "left"
 
 
 @dataclass
@@ -125,83 +128,194 @@ def start_grid(xs: Iterable[float], ys: Iterable[float], per_cell: int,
 def kick_info(ref: str, robot: str | None = None, trust: bool = False) -> KickInfo:
     """Load ``ref`` once to learn its robot and task (a KicklabError if it does not load)."""
     from kicklab.kicks import kick_task, load_kick
+    from kicklab.mirror import kick_leg
 
     kick = load_kick(ref, robot, trust=trust)
-    return KickInfo(ref, kick.robot, kick_task(kick), trust)
+    return KickInfo(ref, kick.robot, kick_task(kick), trust, kick_leg(kick))
 
 
 # --- one process's work ------------------------------------------------------------------
-class _Player:
-    """An env and a kick in one process; plays scenarios."""
+#: a player forgets the kicks it loaded beyond this many (a search's candidates pass by)
+KICK_CACHE = 16
 
-    def __init__(self, info: KickInfo, settings: EngineSettings) -> None:
+
+@dataclass(frozen=True)
+class Trial:
+    """One episode of a batch: a kick, its scenario and the env's ``make_env`` settings."""
+
+    kick: KickInfo
+    scenario: Scenario
+    env_kwargs: Mapping = field(default_factory=dict)
+
+
+@dataclass
+class TrialResults:
+    """The results of a batch (``results[i]`` is ``trials[i]``'s; None if not played)."""
+
+    trials: list[Trial]
+    results: list[EpisodeResult | None]
+    interrupted: bool = False
+
+    def of(self, indices: range | list[int]) -> list[EpisodeResult]:
+        """The played results of some trials, in their order."""
+        return [r for r in (self.results[i] for i in indices) if r is not None]
+
+
+def trials_for(kick: KickInfo, scenarios: list[Scenario], env_kwargs: Mapping | None = None
+               ) -> list[Trial]:
+    """One trial per scenario of one kick, all in envs of the same settings."""
+    return [Trial(kick, s, dict(env_kwargs or {})) for s in scenarios]
+
+
+def env_settings(info: KickInfo, env_kwargs: Mapping | None = None) -> dict:
+    """The ``make_env`` settings of a kick's episodes: the evaluation band for a
+    multi-directional kick and the kick's leg, unless ``env_kwargs`` say otherwise."""
+    kwargs = dict(env_kwargs or {})
+    if info.task == "multidir":
+        kwargs.setdefault("directions", EVAL_DIRECTIONS)
+        kwargs.setdefault("distances", EVAL_DISTANCES)
+    kwargs.setdefault("leg", info.leg)
+    return kwargs
+
+
+class Player:
+    """The envs and kicks of one process, made when first needed; plays episodes.
+
+    One env per (robot, task, settings) and each kick loaded once, so a batch of many
+    candidate kicks or env settings costs one process start, not one per kick."""
+
+    def __init__(self, noise: float = 0.0) -> None:
+        self.noise = noise
+        self.envs: dict[str, object] = {}
+        self.kicks: dict[KickInfo, object] = {}
+
+    def env(self, info: KickInfo, env_kwargs: Mapping | None = None):
+        """The env of a kick's robot, task and settings (``env_settings``)."""
         from kicklab.env import make_env
+
+        kwargs = env_settings(info, env_kwargs)
+        key = repr((info.robot, info.task, sorted(kwargs.items())))
+        if key not in self.envs:
+            self.envs[key] = make_env(info.robot, info.task, **kwargs)
+        return self.envs[key]
+
+    def kick(self, info: KickInfo):
+        """The kick of ``info``, loaded once."""
         from kicklab.kicks import load_kick
 
-        kwargs = dict(settings.env_kwargs)
-        if info.task == "multidir":
-            kwargs.setdefault("directions", EVAL_DIRECTIONS)
-            kwargs.setdefault("distances", EVAL_DISTANCES)
-        self.env = make_env(info.robot, info.task, **kwargs)
-        self.kick = load_kick(info.ref, info.robot, trust=info.trust)
-        self.noise = settings.noise
+        if info not in self.kicks:
+            if len(self.kicks) >= KICK_CACHE:
+                self.kicks.pop(next(iter(self.kicks)))
+            self.kicks[info] = load_kick(info.ref, info.robot, trust=info.trust)
+        return self.kicks[info]
 
-    def play(self, scenario: Scenario) -> EpisodeResult:
-        """The episode of ``scenario``."""
+    def play(self, trial: Trial, on_cycle=None) -> EpisodeResult:
+        """The episode of one trial (``on_cycle`` sees every cycle, as in ``run_episode``);
+        a walk-in that never reaches a kick trigger is an invalid result."""
+        from kicklab.env import NoKickTrigger
         from kicklab.episodes import run_episode
         from kicklab.kicks import NoisyKick
 
-        kick = self.kick
+        kick, scenario = self.kick(trial.kick), trial.scenario
         if self.noise > 0:
             kick = NoisyKick(kick, self.noise, [scenario.seed, NOISE_KEY])
-        return run_episode(self.env, kick, scenario.seed, options=scenario.options())
+        env = self.env(trial.kick, trial.env_kwargs)
+        try:
+            return run_episode(env, kick, scenario.seed, on_cycle, options=scenario.options())
+        except NoKickTrigger:
+            return no_trigger_result(scenario)
 
     def close(self) -> None:
-        """Release the env."""
-        self.env.close()
+        """Release the envs."""
+        for env in self.envs.values():
+            env.close()
+        self.envs.clear()
 
 
-_PLAYER: _Player | BaseException | None = None
+#: ``EpisodeResult.invalid`` of a scenario whose walk-in never reached a kick trigger
+NO_TRIGGER = "no kick trigger (the walk-in fell or never triggered)"
 
 
-def _init_worker(info: KickInfo, settings: EngineSettings) -> None:
-    """Build this process's player; a failure is kept and raised by the first episode (a
-    pool whose initializer raises would restart the worker for ever)."""
+def no_trigger_result(scenario: Scenario) -> EpisodeResult:
+    """The (invalid) result of a scenario whose walk-in never reached a kick trigger."""
+    nan = float("nan")
+    start = scenario.start if scenario.start is not None else (nan, nan)
+    return EpisodeResult(scenario.seed, nan, nan, False, 0, np.full(2, nan), nan, {},
+                         nan if scenario.direction_deg is None else scenario.direction_deg,
+                         nan if scenario.distance is None else scenario.distance,
+                         np.array(start, dtype=float), NO_TRIGGER)
+
+
+_PLAYER: Player | None = None
+
+
+def _init_worker(noise: float) -> None:
     global _PLAYER
     signal.signal(signal.SIGINT, signal.SIG_IGN)  # the parent handles Ctrl-C
+    _PLAYER = Player(noise)
+
+
+def _play_indexed(job: tuple[int, Trial]) -> tuple[int, EpisodeResult]:
+    index, trial = job
+    return index, _PLAYER.play(trial)
+
+
+def _play_here(trials: list[Trial], noise: float) -> Iterator[tuple[int, EpisodeResult]]:
+    player = Player(noise)
     try:
-        _PLAYER = _Player(info, settings)
-    except Exception as e:  # noqa: BLE001 -- re-raised in the parent with the first episode
-        _PLAYER = e
-
-
-def _play_indexed(job: tuple[int, Scenario]) -> tuple[int, EpisodeResult]:
-    if isinstance(_PLAYER, BaseException):
-        raise _PLAYER
-    index, scenario = job
-    return index, _PLAYER.play(scenario)
-
-
-def _play_here(info: KickInfo, scenarios: list[Scenario],
-               settings: EngineSettings) -> Iterator[tuple[int, EpisodeResult]]:
-    player = _Player(info, settings)
-    try:
-        for i, s in enumerate(scenarios):
-            yield i, player.play(s)
+        for i, t in enumerate(trials):
+            yield i, player.play(t)
     finally:
         player.close()
 
 
-def _play_pool(info: KickInfo, scenarios: list[Scenario],
-               settings: EngineSettings) -> Iterator[tuple[int, EpisodeResult]]:
-    ctx = mp.get_context("forkserver")
-    pool = ctx.Pool(settings.workers, initializer=_init_worker, initargs=(info, settings))
+def _play_pool(trials: list[Trial], noise: float,
+               workers: int) -> Iterator[tuple[int, EpisodeResult]]:
+    # a kick that does not load raises in the worker's first episode, and imap re-raises
+    # it here (building nothing in the initializer: a pool whose initializer raises would
+    # restart its workers for ever)
+    pool = mp.get_context("forkserver").Pool(workers, initializer=_init_worker,
+                                              initargs=(noise,))
     try:
-        yield from pool.imap_unordered(_play_indexed, enumerate(scenarios), chunksize=1)
+        yield from pool.imap_unordered(_play_indexed, enumerate(trials), chunksize=1)
         pool.close()
     finally:
         pool.terminate()
         pool.join()
+
+
+def play_trials(trials: list[Trial], workers: int = 2, noise: float = 0.0,
+                on_result: Callable[[int, EpisodeResult], None] | None = None) -> TrialResults:
+    """Play every trial; ``on_result(done, result)`` after each episode.
+
+    One worker (or one trial) plays in this process.  Ctrl-C stops the workers and returns
+    what was played so far, ``interrupted`` set."""
+    if workers < 1:
+        raise ValueError("workers must be >= 1")
+    results: list[EpisodeResult | None] = [None] * len(trials)
+    play = (_play_here(trials, noise) if workers == 1 or len(trials) <= 1
+            else _play_pool(trials, noise, workers))
+    done, interrupted = 0, False
+    try:
+        for index, result in play:
+            results[index] = result
+            done += 1
+            if on_result is not None:
+                on_result(done, result)
+    except KeyboardInterrupt:
+        interrupted = True
+    return TrialResults(list(trials), results, interrupted)
+
+
+def play_kicks(kicks: list[KickInfo], scenarios: list[Scenario], env_kwargs: Mapping | None = None,
+               workers: int = 2, noise: float = 0.0,
+               on_result: Callable[[int, EpisodeResult], None] | None = None
+               ) -> tuple[list[list[EpisodeResult]], bool]:
+    """Every kick over the same scenarios in one batch: (results per kick, interrupted)."""
+    trials = [t for k in kicks for t in trials_for(k, scenarios, env_kwargs)]
+    out = play_trials(trials, workers, noise, on_result)
+    n = len(scenarios)
+    return [out.of(range(k * n, (k + 1) * n)) for k in range(len(kicks))], out.interrupted
 
 
 def evaluate(info: KickInfo, scenarios: list[Scenario], settings: EngineSettings | None = None,
@@ -211,17 +325,6 @@ def evaluate(info: KickInfo, scenarios: list[Scenario], settings: EngineSettings
     With one worker (or one scenario) the episodes run in this process.  Ctrl-C stops the
     workers and returns the episodes played so far, ``interrupted`` set."""
     settings = settings or EngineSettings()
-    if settings.workers < 1:
-        raise ValueError("workers must be >= 1")
-    results: list[EpisodeResult | None] = [None] * len(scenarios)
-    play = _play_here if settings.workers == 1 or len(scenarios) <= 1 else _play_pool
-    done, interrupted = 0, False
-    try:
-        for index, result in play(info, scenarios, settings):
-            results[index] = result
-            done += 1
-            if on_result is not None:
-                on_result(done, result)
-    except KeyboardInterrupt:
-        interrupted = True
-    return Evaluation(info, list(scenarios), results, interrupted)
+    out = play_trials(trials_for(info, scenarios, settings.env_kwargs), settings.workers,
+                      settings.noise, on_result)
+    return Evaluation(info, list(scenarios), out.results, out.interrupted)

@@ -8,14 +8,23 @@ value is a JSON object: format version, kind ``ppo``, name, robot, task,
 (the policy's hidden layers), ``activation``, ``obs_clip`` (with a normaliser),
 ``profile``, ``command``, ``seed``, ``metrics`` and ``created`` (ISO time).
 
-Reading a kick file never unpickles anything.  An SB3 ``.zip`` needs
-unpickling, which can run code, so it is read only with ``trust=True``.
+Reading a kick file never unpickles anything, nor does reading a stable-baselines3
+PPO ``.zip``: its ``policy.pth`` is loaded as plain weights (``torch.load(...,
+weights_only=True)``) and only the plain JSON fields of its ``data`` are read (those SB3
+stored as base64 cloudpickle are left alone).  The sizes must be a kicklab robot's
+(Table I observation, Table II action).  A zip that kicklab wrote (``kicklab.sb3zip``)
+also holds ``kicklab.json`` (the kick's metadata, as above) and, when the kick has any,
+``kicklab.safetensors`` (the normaliser, a residual kick's base, a command model).  Only a
+zip that does not load that way (no ``policy.pth``, or one holding Python objects) needs
+unpickling, which can run code: it is read with SB3's loader and only with ``trust=True``.
 """
 
 from __future__ import annotations
 
+import io
 import json
 import re
+import zipfile
 from collections.abc import Mapping
 from datetime import UTC, datetime
 from pathlib import Path
@@ -24,12 +33,13 @@ from typing import Any
 import numpy as np
 import torch
 from safetensors import SafetensorError, safe_open
+from safetensors.torch import load as safetensors_load
 from safetensors.torch import save as safetensors_bytes
 
 from kicklab import atomic
 from kicklab.errors import KicklabError
 from kicklab.layout import LAYOUT_VERSION, obs_size
-from kicklab.robot import ROBOTS, WORLD_VERSION
+from kicklab.robot import ROBOTS, WORLD_VERSION, get_robot
 
 FORMAT_VERSION = 1
 META_KEY = "kicklab"
@@ -42,6 +52,11 @@ _ACTION_NET = "action_net"
 _GIVEN = ("name", "robot", "task", "action_map")
 _REQUIRED = (*_GIVEN, "format", "kind", "layout_version", "obs_size", "action_size",
              "net_arch", "activation")
+#: members of an SB3 zip that kicklab reads, and the two kicklab adds to the zips it writes
+SB3_POLICY, SB3_DATA = "policy.pth", "data"
+ZIP_META, ZIP_TENSORS = "kicklab.json", "kicklab.safetensors"
+#: the tensor-name prefixes of an SB3 MlpPolicy (ActorCriticPolicy with FlattenExtractor)
+MLP_PREFIXES = ("mlp_extractor.", "action_net.", "value_net.", "log_std")
 
 
 # --- the policy network's tensors ----------------------------------------------------------
@@ -149,14 +164,18 @@ def save_kick_file(path: str | Path, policy_state: dict[str, torch.Tensor], meta
 
 
 def read_kick_file(path: str | Path, trust: bool = False) -> tuple[dict[str, torch.Tensor], dict]:
-    """(tensors, metadata) of a kick file; an SB3 ``.zip`` only with ``trust=True``."""
+    """(tensors, metadata) of a kick file or an SB3 ``.zip`` (one that loads only by
+    unpickling: with ``trust=True`` alone)."""
     path = Path(path)
     if path.suffix == ".zip":
-        if not trust:
-            raise KicklabError(f"{path} is a stable-baselines3 model; loading it unpickles "
-                               "Python objects, which can run code: pass --trust if you "
-                               "trust where it came from")
-        return _read_sb3_zip(path)
+        try:
+            return read_sb3_zip(path)
+        except NeedsTrust as exc:
+            if not trust:
+                raise KicklabError(f"{exc}: loading it with stable-baselines3 unpickles Python "
+                                   "objects, which can run code: pass --trust if you trust "
+                                   "where it came from") from None
+        return _read_sb3_zip_trusted(path)
     try:
         with safe_open(str(path), framework="pt") as f:
             header = f.metadata() or {}
@@ -176,8 +195,8 @@ def read_kick_file(path: str | Path, trust: bool = False) -> tuple[dict[str, tor
     return tensors, _check_meta(meta, path)
 
 
-def _read_sb3_zip(path: Path) -> tuple[dict[str, torch.Tensor], dict]:
-    """Load a trusted SB3 PPO zip and describe it as far as it is known."""
+def _read_sb3_zip_trusted(path: Path) -> tuple[dict[str, torch.Tensor], dict]:
+    """Load a trusted SB3 PPO zip with SB3's loader and describe it as far as it is known."""
     from stable_baselines3 import PPO
 
     if not path.is_file():
@@ -194,6 +213,155 @@ def _read_sb3_zip(path: Path) -> tuple[dict[str, torch.Tensor], dict]:
             "command": f"converted from {path.name}", "seed": model.seed}
     full = _complete_meta(tensors, meta, normalised=False)
     return tensors, _check_meta(full, path)
+
+
+# --- SB3 zips as weights ----------------------------------------------------------------------
+class NeedsTrust(KicklabError):
+    """An SB3 zip that loads only by unpickling (no plain-weights ``policy.pth``)."""
+
+
+def read_sb3_zip(path: str | Path) -> tuple[dict[str, torch.Tensor], dict]:
+    """(tensors, metadata) of an SB3 PPO zip from its ``policy.pth`` weights and its JSON,
+    nothing unpickled; ``NeedsTrust`` when it cannot load that way.  Sizes that fit no
+    kicklab robot, and damaged files, are one-line ``KicklabError``s."""
+    path = Path(path)
+    if not path.is_file():
+        raise KicklabError(f"no such kick file: {path}")
+    try:
+        with zipfile.ZipFile(path) as zf:
+            state, data, meta, extra = _zip_members(zf, path)
+    except (zipfile.BadZipFile, zipfile.LargeZipFile, EOFError, ValueError, OSError) as exc:
+        raise KicklabError(f"{path}: not a readable zip file ({_first_line(exc)})") from None
+    meta = _own_zip_meta(path, state, meta) if meta is not None else \
+        _foreign_zip_meta(path, state, data)
+    _check_sizes(path, meta)
+    return {**extra, **state}, meta
+
+
+def _first_line(exc: BaseException) -> str:
+    return (str(exc).strip().splitlines() or [type(exc).__name__])[0]
+
+
+def _zip_members(zf: zipfile.ZipFile, path: Path) -> tuple[dict, dict, dict | None, dict]:
+    """(policy weights, SB3 data JSON, kicklab metadata or None, kicklab's extra tensors)."""
+    names = set(zf.namelist())
+    if SB3_POLICY not in names:
+        if SB3_DATA not in names:
+            raise KicklabError(f"{path}: not a stable-baselines3 model (damaged, or no "
+                               f"{SB3_DATA} and {SB3_POLICY} members)")
+        raise NeedsTrust(f"{path} holds no {SB3_POLICY} weights")
+    state = _weights(zf.read(SB3_POLICY), path)
+    data = _json_member(zf, SB3_DATA, path) if SB3_DATA in names else {}
+    meta = _json_member(zf, ZIP_META, path) if ZIP_META in names else None
+    extra: dict[str, torch.Tensor] = {}
+    if ZIP_TENSORS in names:
+        try:
+            extra = safetensors_load(zf.read(ZIP_TENSORS))
+        except SafetensorError:
+            raise KicklabError(f"{path}: its {ZIP_TENSORS} is damaged") from None
+    return state, data, meta, extra
+
+
+def _weights(raw: bytes, path: Path) -> dict[str, torch.Tensor]:
+    """``policy.pth`` as a state dict of tensors, loaded with ``weights_only=True``."""
+    try:
+        state = torch.load(io.BytesIO(raw), map_location="cpu", weights_only=True)
+    except Exception as exc:  # noqa: BLE001 -- whatever torch raises: one line naming the file
+        if "unsupported global" in str(exc).lower():  # a class the weights loader refuses
+            raise NeedsTrust(f"{path}: its {SB3_POLICY} holds Python objects, not only "
+                             "weights") from None
+        raise KicklabError(f"{path}: its {SB3_POLICY} is damaged ({_first_line(exc)})") from None
+    if not isinstance(state, Mapping) or not all(
+            isinstance(k, str) and isinstance(v, torch.Tensor) for k, v in state.items()):
+        raise KicklabError(f"{path}: its {SB3_POLICY} is not a state dict of tensors")
+    return dict(state)
+
+
+def _json_member(zf: zipfile.ZipFile, name: str, path: Path) -> dict:
+    try:
+        value = json.loads(zf.read(name))
+    except (json.JSONDecodeError, UnicodeDecodeError):
+        raise KicklabError(f"{path}: its {name} member is not JSON") from None
+    if not isinstance(value, dict):
+        raise KicklabError(f"{path}: its {name} member is not a JSON object")
+    return value
+
+
+def _own_zip_meta(path: Path, state: Mapping[str, torch.Tensor], meta: dict) -> dict:
+    """The metadata of a zip kicklab wrote, checked against its weights."""
+    meta = _check_meta(meta, path)
+    shapes = _actor_shapes(path, state)
+    for key, value in shapes.items():
+        if meta.get(key) != value:
+            raise KicklabError(f"{path}: its {ZIP_META} says {key} = {meta.get(key)}, its "
+                               f"{SB3_POLICY} {value}")
+    return meta
+
+
+def _actor_shapes(path: Path, state: Mapping[str, torch.Tensor]) -> dict[str, Any]:
+    """obs_size, action_size and net_arch of an MlpPolicy's weights; anything else refused."""
+    other = sorted(k for k in state if not k.startswith(MLP_PREFIXES))
+    if other:
+        raise KicklabError(f"{path}: its policy has weights kicklab does not play "
+                           f"({', '.join(other[:3])}): only an SB3 MlpPolicy's actor plays")
+    try:
+        return _shape_meta(state)
+    except KicklabError as exc:
+        raise KicklabError(f"{path}: {exc}") from None
+
+
+def _foreign_zip_meta(path: Path, state: Mapping[str, torch.Tensor], data: dict) -> dict:
+    """Metadata for a zip SB3 wrote: what its weights and plain JSON fields say."""
+    kwargs = data.get("policy_kwargs")
+    kwargs = kwargs if isinstance(kwargs, dict) else {}
+    if kwargs.get("squash_output") is True:
+        raise KicklabError(f"{path}: its policy squashes actions (squash_output), which "
+                           "kicklab does not play")
+    extractor = str(kwargs.get("features_extractor_class", "FlattenExtractor"))
+    if "FlattenExtractor" not in extractor:
+        raise KicklabError(f"{path}: its policy uses the features extractor {extractor}; "
+                           "kicklab plays an MlpPolicy (FlattenExtractor) only")
+    shapes = _actor_shapes(path, state)
+    for space, key in (("observation_space", "obs_size"), ("action_space", "action_size")):
+        shape = data.get(space, {}).get("_shape") if isinstance(data.get(space), dict) else None
+        if shape is not None and list(shape) != [shapes[key]]:
+            raise KicklabError(f"{path}: its {space} has shape {shape}, its weights "
+                               f"{shapes[key]} values")
+    try:
+        robot = robot_for_obs_size(shapes["obs_size"])
+    except KicklabError as exc:
+        raise KicklabError(f"{path}: {exc}") from None
+    seed = data.get("seed")
+    meta = {"name": path.stem, "robot": robot, "task": None, "action_map": None,
+            "activation": _activation(kwargs, path), "command": f"converted from {path.name}",
+            "seed": seed if isinstance(seed, int) else None}
+    return _check_meta(_complete_meta(state, meta, normalised=False), path)
+
+
+_ACTIVATION_CLASS = re.compile(r"\.(\w+)'>$")
+
+
+def _activation(kwargs: Mapping[str, Any], path: Path) -> str:
+    """The activation SB3's JSON names (``"<class 'torch.nn...Tanh'>"``); absent: tanh."""
+    text = kwargs.get("activation_fn")
+    if text is None:
+        return "tanh"  # ActorCriticPolicy's default
+    match = _ACTIVATION_CLASS.search(str(text))
+    name = match.group(1).lower() if match else str(text)
+    if name not in ("tanh", "relu"):
+        raise KicklabError(f"{path}: its policy uses the activation {text!r}; kicklab plays "
+                           "tanh and relu")
+    return name
+
+
+def _check_sizes(path: Path, meta: Mapping[str, Any]) -> None:
+    """The kick's observation and action sizes must be its robot's (Tables I and II)."""
+    spec = get_robot(str(meta["robot"]))
+    want = {"obs_size": obs_size(spec), "action_size": 2 * len(spec.leg_joints)}
+    for key, size in want.items():
+        if meta[key] != size:
+            raise KicklabError(f"{path}: {key.replace('_', ' ')} {meta[key]} does not fit robot "
+                               f"{spec.name!r} ({size})")
 
 
 # --- SB3 models ------------------------------------------------------------------------------

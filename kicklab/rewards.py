@@ -13,6 +13,8 @@ STABLE_CYCLES = 88
 
 STRAIGHT_WEIGHTS = {"forward": 1.0, "lateral": 1.0, "fall": 1.0}
 MULTIDIR_WEIGHTS = {"accuracy": 100.0, "fall": 25.0}
+#: the desired direction (rad) and distance (m) a straight kick sees in its observation
+STRAIGHT_DIRECTION, STRAIGHT_DISTANCE = 0.0, 20.0
 
 
 def fall_term(stable_cycles: int) -> float:

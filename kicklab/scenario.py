@@ -5,6 +5,10 @@ pose, step in place for about 1 s, then wait for the trigger: the right
 foot's force first reappearing after >= 5 cycles without force.  kick: 18
 learning cycles driven from outside.  finish: step in place until 88 cycles
 after the trigger (stop early on a fall), then the ball's end, 8 s later.
+
+With ``leg = "left"`` the whole walk-in is the mirror image (``kicklab.mirror``): the
+start rectangle's y negated, the stand pose and the stepping mirrored, the trigger on the
+left foot.
 """
 
 from __future__ import annotations
@@ -18,6 +22,7 @@ import numpy as np
 from kicklab import ball as ballmodel
 from kicklab.agent import AngleAgent
 from kicklab.gait import GaitParams, stand_pose, step_in_place_table
+from kicklab.mirror import LEGS, mirror_pose
 from kicklab.rewards import STABLE_CYCLES
 from kicklab.sensors import Percept
 from kicklab.world import CYCLE, World, WorldSnapshot
@@ -33,6 +38,7 @@ class ScenarioParams:
     #: robot torso start relative to the ball, x range (m): behind the ball
     start_x: tuple[float, float] = (-0.28, -0.15)
     #: robot torso start relative to the ball, y range (m): ball ahead of the right foot
+    #: (negated for the left leg)
     start_y: tuple[float, float] = (0.005, 0.105)
     init_cycles: int = 10
     step_cycles: int = 50  #: stepping in place before the trigger may fire (~1 s)
@@ -46,11 +52,16 @@ class ScenarioParams:
     fall_height: float = 0.22  #: ... or the torso centre below this height, m
     #: after the kick: "step" in place (the paper) or "stand" still in the stand pose
     recovery: str = "step"
+    #: the kicking leg: "right" (the paper) or "left" (the mirror image of the right's
+    #: walk-in: start y negated, stand pose and stepping mirrored, left-foot trigger)
+    leg: str = "right"
 
     def __post_init__(self) -> None:
         if self.recovery not in RECOVERIES:
             raise ValueError(f"recovery must be one of {', '.join(RECOVERIES)}, "
                              f"got {self.recovery!r}")
+        if self.leg not in LEGS:
+            raise ValueError(f"leg must be one of {', '.join(LEGS)}, got {self.leg!r}")
 
 
 @dataclass
@@ -85,7 +96,14 @@ class KickScenario:
         self.agent = AngleAgent(world)
         self.stand = stand_pose(world.spec, gait)
         self.gait = step_in_place_table(world.spec, gait)
+        left = self.params.leg == "left"
+        if left:
+            self.stand, self.gait = mirror_pose(world.spec, self.stand), \
+                mirror_pose(world.spec, self.gait)
         self.right_sensors = [s.name for s in world.spec.force_sensors if s.name.startswith("r")]
+        #: the kicking foot's force sensors (the trigger's)
+        self.kick_sensors = [s.name for s in world.spec.force_sensors
+                             if s.name.startswith("l" if left else "r")]
         self.hook: Callable[[CycleInfo], None] | None = None
         self.percept: Percept | None = None
         self.cycle = 0
@@ -104,6 +122,8 @@ class KickScenario:
         self.cycle, self.trigger_cycle = 0, None
         w.set_pose(self.stand)
         drawn = np.array([rng.uniform(*p.start_x), rng.uniform(*p.start_y)])
+        if p.leg == "left":
+            drawn[1] = -drawn[1]
         self.start_offset = drawn if start is None else np.array(start, dtype=float)
         w.beam(*self.start_offset, 0.0)
         w.place_ball(0.0, 0.0)
@@ -119,7 +139,7 @@ class KickScenario:
             self._step(self.gait[k % len(self.gait)], "step")
             if self.fallen():
                 return False
-            touching = self.right_force() > 0.0
+            touching = self.kicking_force() > 0.0
             if touching and air >= p.air_cycles and k >= p.step_cycles:
                 self.trigger_cycle = self.cycle
                 return True
@@ -187,6 +207,10 @@ class KickScenario:
     def right_force(self) -> float:
         """Vertical force on the right foot and toe, N."""
         return sum(self.percept.force(n) for n in self.right_sensors)
+
+    def kicking_force(self) -> float:
+        """Vertical force on the kicking foot and toe, N (the trigger watches it)."""
+        return sum(self.percept.force(n) for n in self.kick_sensors)
 
     def cycles_since_trigger(self) -> int:
         """Cycles run since the trigger (0 before it)."""

@@ -65,7 +65,7 @@ from kicklab.kickfile import (  # OBS_*: one normalisation for training and kick
 )
 from kicklab.mlp import NumpyMLP, gaussian_log_prob
 from kicklab.pool import CollectStopped, EnvPool, Episode, PoolWorkerError
-from kicklab.profiles import Profile
+from kicklab.profile import Profile
 from kicklab.runs import Checkpoint, RunFolder
 
 LEARNER_THREADS = 1
@@ -142,9 +142,21 @@ class _PoolSpaces(VecEnv):
     reset = step_async = step_wait = set_attr = env_method = _unavailable
 
 
-def pool_env(env_kwargs: dict, env_id: int):
+def training_env(env_kwargs: dict, base_kick: str | None = None):
+    """The env a run trains in: ``make_env(**env_kwargs)``, wrapped so that each action is
+    added to ``base_kick``'s (a kick name or file) for a residual run."""
+    env = make_env(**env_kwargs)
+    if base_kick is None:
+        return env
+    from kicklab.kicks import load_kick
+    from kicklab.kicks.residual import ResidualEnv
+
+    return ResidualEnv(env, load_kick(base_kick, env_kwargs.get("robot", "naotoe")))
+
+
+def pool_env(env_kwargs: dict, base_kick: str | None, env_id: int):
     """Build env ``env_id`` of the pool (module level, so it pickles to the workers)."""
-    return make_env(**env_kwargs)
+    return training_env(env_kwargs, base_kick)
 
 
 def ppo_kwargs(profile: Profile, seed: int) -> dict:
@@ -395,7 +407,7 @@ def open_pool(profile: Profile, seed: int, mode: str = "async",
               on_event: Callable[[str], None] | None = None) -> EnvPool:
     """The profile's env pool; the lockstep twin ("sync") always acts in the learner.
     ``on_event`` hears of worker deaths and restarts."""
-    env_fn = functools.partial(pool_env, profile.env_kwargs())
+    env_fn = functools.partial(pool_env, profile.env_kwargs(), profile.base_kick)
     if mode == "sync":
         return EnvPool(env_fn, profile.envs, profile.workers, seed=seed, mode=mode,
                        on_event=on_event)

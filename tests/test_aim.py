@@ -125,9 +125,9 @@ def test_residual_distances_scale_the_base_residual(env, ppo):
 
 
 def test_residual_distances_file_round_trips_and_needs_a_residual_base(tmp_path, ppo):
-    """A file with only residual_distances loads (and tune_aim writes it back); on a base that
-    is not a residual kick it is a one-line error."""
-    from benchmarks.tune_aim import aim_toml
+    """A file with only residual_distances loads (and `kicklab tune aim` writes it back); on a
+    base that is not a residual kick it is a one-line error."""
+    from kicklab.tuning.aim import aim_toml
 
     path = tmp_path / "aim.toml"
     path.write_text('name = "a"\nbase = "ppo"\nresidual_distances = [5.0, 8.0]\n')
@@ -169,8 +169,9 @@ def test_distance_curves_interpolate_and_are_flat_beyond_their_ends():
 
 
 def test_distance_curve_file_round_trips(tmp_path):
-    """A file with curves for both distance fields loads, and tune_aim writes it back."""
-    from benchmarks.tune_aim import aim_toml
+    """A file with curves for both distance fields loads, and `kicklab tune aim` writes it
+    back."""
+    from kicklab.tuning.aim import aim_toml
 
     path = tmp_path / "aim.toml"
     path.write_text('name = "a"\nbase = "ppo"\naim_distances = [[3, 0.9], [8, 0]]\n'
@@ -184,22 +185,21 @@ def test_distance_curve_file_round_trips(tmp_path):
 
 
 def test_tune_aim_keeps_the_start_when_no_candidate_beats_it():
-    """tune_aim keeps whichever of best candidate, CMA-ES mean and start scores highest on
-    the test seeds, the earlier one on a tie."""
-    from benchmarks.tune_aim import keep_best
+    """The aim search keeps whichever of best candidate, CMA-ES mean and start scores highest
+    on the test seeds, the earlier one on a tie."""
+    from kicklab.tuning.aim import keep_best
 
-    rows = {r: np.array([[r, 0.0], [r, 0.0]]) for r in (60.0, 62.0, 64.0)}
     x = [np.full(2, k) for k in range(3)]
-    assert keep_best([("best", x[0], rows[62.0]), ("mean", x[1], rows[60.0]),
-                      ("start", x[2], rows[64.0])])[0] == "start"
-    assert keep_best([("best", x[0], rows[64.0]), ("mean", x[1], rows[64.0]),
-                      ("start", x[2], rows[60.0])])[0] == "best"
+    assert keep_best([("best", x[0], 62.0), ("mean", x[1], 60.0),
+                      ("start", x[2], 64.0)])[0] == "start"
+    label, gains = keep_best([("best", x[0], 64.0), ("mean", x[1], 64.0), ("start", x[2], 60.0)])
+    assert label == "best" and gains is x[0]
 
 
 def test_tune_curve_steps_where_the_residual_choice_changes():
-    """tune_curve's curves pass through every grid choice, and step half way between two
-    points whose residual choice differs, the shorten share stepping with it."""
-    from benchmarks.tune_curve import STEP, curves
+    """The curve search's curves pass through every grid choice, and step half way between
+    two points whose residual choice differs, the shorten share stepping with it."""
+    from kicklab.tuning.curve import STEP, curves
 
     short, resid = curves([3.0, 4.0, 5.0], [(0.6, 0.0), (0.3, 0.0), (0.7, 1.0)])
     aim = Aim(shorten={"rle4": 0.1}, distances=short, residual=resid)
@@ -240,22 +240,25 @@ def test_bad_aim_file_is_one_line_naming_file_and_field(tmp_path, body, where):
 
 
 def test_tune_aim_file_round_trips(tmp_path, ppo):
-    """tune_aim's layout places each gain in its table and entry, and the file it writes
-    loads back to the same offsets."""
-    from benchmarks.tune_aim import aim_kick, aim_toml, entries
+    """The aim search's layout places each gain in its table and entry, and the file it
+    writes loads back to the same offsets."""
+    from kicklab.tuning.aim import aim_of, aim_toml, entries
 
     keys = entries("naotoe", "right", "both")
     assert len(keys) == 14 and all(k.startswith("rle") for k in keys)
     assert sum(k.endswith("_speed") for k in keys) == 7
     layout = [("shorten", "rle4_speed"), ("aim_left", "rle2"), ("aim_right", "rle6@5-8")]
-    kick = aim_kick(ppo, layout, [-0.5, 0.1, 0.2], Aim(distances=(3.0, 6.0)))
+    aim = aim_of(layout, [-0.5, 0.1, 0.2], Aim(distances=(3.0, 6.0)))
     path = tmp_path / "aim.toml"
-    path.write_text(aim_toml("a", "ppo", kick.aim, "test"))
+    path.write_text(aim_toml("a", "ppo", aim, "test"))
     back = load_kick(str(path))
-    assert back.aim == kick.aim
+    assert back.aim == aim
     assert back._aim["shorten"][0, 2 * back._leg.index("rle4") + 1] == -0.5
     assert back._aim["aim_left"][0, 2 * back._leg.index("rle2")] == 0.1
-    wide = aim_kick(ppo, layout, [-1.3, 0.1, 1.2], Aim(distances=(3.0, 6.0)))
-    assert wide.aim.shorten["rle4_speed"] == -1.0 and wide.aim.aim_right["rle6@5-8"] == 1.0
-    path.write_text(aim_toml("a", "ppo", wide.aim, "test"))
-    assert load_kick(str(path)).aim == wide.aim  # a gain past the file's limit is clipped
+    wide = aim_of(layout, [-1.3, 0.1, 1.2], Aim(distances=(3.0, 6.0)))
+    assert wide.shorten["rle4_speed"] == -1.0 and wide.aim_right["rle6@5-8"] == 1.0
+    path.write_text(aim_toml("a", "ppo", wide, "test"))
+    assert load_kick(str(path)).aim == wide  # a gain past the file's limit is clipped
+    zero = aim_of(layout, [0.0, 0.0, 0.0], Aim(distances=(3.0, 6.0)))
+    path.write_text(aim_toml("a", "ppo", zero, "", zeros=True))  # a candidate at the start
+    assert load_kick(str(path)).aim == zero

@@ -2,14 +2,12 @@
 
 from __future__ import annotations
 
-import importlib.util
 import math
-import sys
-from pathlib import Path
 
 import numpy as np
 import pytest
 
+from kicklab import fidelity
 from kicklab.ball import (
     BallSpec,
     is_rolling_on_ground,
@@ -19,12 +17,6 @@ from kicklab.ball import (
     solve_landing,
 )
 from kicklab.world import CYCLE
-
-_path = Path(__file__).resolve().parents[1] / "benchmarks" / "fidelity.py"
-_spec = importlib.util.spec_from_file_location("fidelity", _path)
-fidelity = importlib.util.module_from_spec(_spec)
-sys.modules.setdefault("fidelity", fidelity)
-_spec.loader.exec_module(fidelity)
 
 
 @pytest.fixture(scope="module")

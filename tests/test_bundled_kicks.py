@@ -11,12 +11,9 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from kicklab.env import make_env
-from kicklab.episodes import run_episode
-from kicklab.kicks import kick_task, load_kick
+from kicklab.evaluation import EngineSettings, evaluate, held_out, kick_info
 
-FIRST_SEED, KICKS = 900_000_000, 200
-EVAL_BAND = {"directions": (-30.0, 30.0), "distances": (3.0, 10.0)}
+KICKS = 200
 
 #: kick -> (recorded mean over the first 200 held-out kicks in world 3 (2026-12-23, BENCHMARKS.md
 #: and README's tables): distance m (straight) or reward (multidir), tolerance (about 3 standard
@@ -24,6 +21,7 @@ EVAL_BAND = {"directions": (-30.0, 30.0), "distances": (3.0, 10.0)}
 #: been re-learned yet; the figures guard against unnoticed changes, not for quality.
 RECORDED = {
     "ppo": (2.08, 0.35, 34.5),
+    "ppo-left": (2.08, 0.35, 34.5),
     "ppo-nao": (0.51, 0.25, 28.0),
     "ppo-multidir": (26.9, 5.0, 54.5),
     "ppo-nao-multidir": (-0.05, 5.0, 69.5),
@@ -36,15 +34,10 @@ def test_bundled_kick_matches_its_record(name):
     """200 held-out kicks of a bundled kick: at most 10% rejected by the physics guard; over
     the rest its mean distance (straight) or reward (multidir) within ~3 standard errors of
     the record, falls at most 5 points above it."""
-    kick = load_kick(name)
-    task = kick_task(kick)
-    env = make_env(kick.robot, task, **(EVAL_BAND if task == "multidir" else {}))
-    try:
-        results = [run_episode(env, kick, FIRST_SEED + i) for i in range(KICKS)]
-    finally:
-        env.close()
+    info = kick_info(name)
+    task = info.task
+    valid = evaluate(info, held_out(KICKS), EngineSettings(workers=2)).valid()
     recorded, tolerance, falls = RECORDED[name]
-    valid = [r for r in results if r.invalid is None]  # the guard's rejects are left out
     measure = np.mean([r.distance if task == "straight" else r.reward for r in valid])
     fell = 100.0 * np.mean([r.fell for r in valid])
     assert len(valid) >= 0.9 * KICKS, f"{name}: {KICKS - len(valid)} invalid episodes"

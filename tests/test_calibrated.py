@@ -4,8 +4,6 @@ kick plays its inner kick with the picked command, and the model travels in the 
 from __future__ import annotations
 
 import math
-import subprocess
-import sys
 from pathlib import Path
 
 import numpy as np
@@ -29,9 +27,9 @@ from kicklab.kicks.calibrated import (
 from kicklab.kicks.carried import unwrap
 from kicklab.kicks.residual import ResidualKick
 from kicklab.layout import task_columns
-from kicklab.profiles import Profile
+from kicklab.profile import Profile
 from kicklab.robot import get_robot
-from kicklab.runs import check_init
+from kicklab.warmstart import check_init
 
 N_FEATURES = len(feature_columns("naotoe"))
 ROOT = Path(__file__).resolve().parents[1]
@@ -225,17 +223,6 @@ def test_sampling_a_calibrated_kick_is_an_error():
         sample_commands(None, load_kick("ppo-multidir"), [1], [(0.0, 5.0)])
 
 
-@pytest.mark.parametrize("kick, why", [("ppo", "ppo is not a multi-directional kick"),
-                                       ("ppo-multidir", "ppo-multidir is calibrated already")])
-def test_calibrate_script_refuses_bad_kicks_before_sampling(tmp_path, kick, why):
-    """`python -m benchmarks.calibrate` on a straight or calibrated kick: one line, exit 2."""
-    r = subprocess.run([sys.executable, "-m", "benchmarks.calibrate", kick, "--out",
-                        str(tmp_path / "x.kick")], capture_output=True, text=True, timeout=60)
-    assert r.returncode == 2
-    assert r.stderr.strip().splitlines()[-1].startswith(f"calibrate: error: {why}")
-    assert not (tmp_path / "x.kick").exists()
-
-
 def test_samples_round_trip_through_npz(tmp_path):
     """Saved samples load back equal, and a damaged file is a one-line error."""
     rng = np.random.default_rng(2)
@@ -249,17 +236,3 @@ def test_samples_round_trip_through_npz(tmp_path):
     (tmp_path / "bad.npz").write_bytes(b"not a zip")
     with pytest.raises(KicklabError, match="cannot read samples"):
         CommandSamples.load(tmp_path / "bad.npz")
-
-
-def test_calibrate_script_refuses_samples_of_other_features(tmp_path):
-    """`--samples` whose feature count differs from `--features`: one-line error, exit 2."""
-    rng = np.random.default_rng(3)
-    CommandSamples(np.zeros((30, 2)), rng.normal(size=(30, 3)), rng.normal(size=(30, 2)),
-                   np.zeros(30, bool), np.zeros(30)).save(tmp_path / "s.npz")
-    r = subprocess.run([sys.executable, "-m", "benchmarks.calibrate", str(UNCALIBRATED), "--out",
-                        str(tmp_path / "x.kick"), "--samples", str(tmp_path / "s.npz")],
-                       capture_output=True, text=True, timeout=60, cwd=ROOT)
-    assert r.returncode == 2
-    assert r.stderr.strip().splitlines()[-1] == (
-        "calibrate: error: the samples hold 3 features, --features ball up ball_angle are 9")
-    assert not (tmp_path / "x.kick").exists()

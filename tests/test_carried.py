@@ -93,8 +93,12 @@ def test_the_carried_columns_are_the_left_rolls_angles_and_rates():
 def test_bundled_kicks_from_older_worlds_are_carried_and_say_their_world():
     """A bundled kick file from an older world loads carried over exactly the joints changed
     since; the bundled keyframe kicks are files of this world."""
+    from kicklab.mirror import MirroredKick
+
     for name, path in bundled_kicks().items():
         kick = load_kick(name)
+        if isinstance(kick, MirroredKick):  # a mirrored kick file (ppo-left): its source's
+            kick = kick.inner
         if path.suffix == ".kick":
             made_in = world_of(read_kick_file(path)[1])
             assert isinstance(kick, CarriedKick) == (made_in < WORLD_VERSION), name

@@ -2,17 +2,9 @@
 
 from __future__ import annotations
 
-import importlib.util
-import sys
-from pathlib import Path
-
 import pytest
 
-_path = Path(__file__).resolve().parents[1] / "benchmarks" / "fidelity.py"
-_spec = importlib.util.spec_from_file_location("fidelity", _path)
-fidelity = importlib.util.module_from_spec(_spec)
-sys.modules.setdefault("fidelity", fidelity)
-_spec.loader.exec_module(fidelity)
+from kicklab import fidelity
 
 
 @pytest.fixture(scope="module")

@@ -1,10 +1,11 @@
-"""Invariants of the scripted motions (short runs; the 100-run check is benchmarks/motions.py)."""
+"""Invariants of the scripted motions (short runs of kicklab.motions; the 100-run check is
+benchmarks/motions.py)."""
 
 import numpy as np
 import pytest
 
-from benchmarks.motions import run_motion
 from kicklab.gait import leg_ik, stand_pose, step_in_place_table
+from kicklab.motions import run_motion
 from kicklab.robot import NAOTOE
 
 

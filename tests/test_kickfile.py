@@ -118,13 +118,29 @@ def test_metadata_round_trips(tmp_path, model):
     assert back["seed"] == 4 and back["command"] == "kicklab train" and back["created"]
 
 
-def test_sb3_zip_refused_without_trust(tmp_path, model):
-    """A raw SB3 zip is refused with one line naming --trust."""
+def test_sb3_zip_loads_as_weights_without_trust(tmp_path, model, env, observations):
+    """A raw SB3 zip loads without --trust (weights and JSON only), acting like the model."""
     path = tmp_path / "model.zip"
     model.save(path)
+    kick = load_kick(str(path), "naotoe")
+    kick.reset(env.actions)
+    expected, _ = model.predict(observations[0], deterministic=True)
+    np.testing.assert_allclose(kick.act(observations[0], 0), expected, atol=1e-6)
+
+
+def test_sb3_zip_without_weights_refused_without_trust(tmp_path, model):
+    """A zip with no policy.pth loads only by unpickling: refused with one line naming --trust."""
+    import zipfile
+
+    full, path = tmp_path / "model.zip", tmp_path / "pickled.zip"
+    model.save(full)
+    with zipfile.ZipFile(full) as src, zipfile.ZipFile(path, "w") as dst:
+        for name in src.namelist():
+            if name != "policy.pth":
+                dst.writestr(name, src.read(name))
     with pytest.raises(KicklabError, match="--trust") as info:
         load_kick(str(path), "naotoe")
-    assert "\n" not in str(info.value)
+    assert "\n" not in str(info.value) and "policy.pth" in str(info.value)
 
 
 def test_sb3_zip_loads_with_trust(tmp_path, model, env, observations):

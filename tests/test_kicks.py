@@ -40,7 +40,9 @@ def test_every_bundled_kick_kicks(name):
     path = bundled_kicks()[name]
     if path.suffix == ".kick":
         assert path.with_name(path.name + ".md").exists()
-    env = make_env(kick.robot, task)
+    from kicklab.mirror import kick_leg
+
+    env = make_env(kick.robot, task, leg=kick_leg(kick))  # a left-leg kick: its own world
     results = [run_episode(env, kick, seed) for seed in range(6)]
     env.close()
     assert all(np.isfinite(r.reward) for r in results)
@@ -133,7 +135,7 @@ def test_keyframe_tuner_writes_back_the_bundled_kick(tmp_path):
     entries."""
     import tomllib
 
-    from benchmarks.tune_keyframe import from_toml, to_toml
+    from kicklab.tuning.keyframe import from_toml, to_toml
 
     path = bundled_kicks()["keyframe"]
     params = from_toml(str(path))

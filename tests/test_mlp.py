@@ -12,7 +12,7 @@ import torch
 from kicklab.kickfile import policy_state
 from kicklab.kicks.policy import build_actor
 from kicklab.mlp import NumpyMLP, gaussian_log_prob
-from kicklab.profiles import load_profile
+from kicklab.profile import load_profile
 from kicklab.training import Actor, Normaliser, build_model
 
 OBS, ACT = 12, 5

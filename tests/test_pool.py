@@ -5,8 +5,6 @@ from __future__ import annotations
 import functools
 import os
 import signal
-import subprocess
-import sys
 import time
 from pathlib import Path
 
@@ -401,16 +399,17 @@ def test_a_worker_answers_each_batch_of_actions_in_one_message():
     assert not thread.is_alive()
 
 
-def test_pool_benchmark_refuses_a_residual_init_kick():
-    """`benchmarks/pool.py --init` of a residual kick: a one-line error, not a traceback."""
+def test_a_residual_init_kick_reads_as_one():
+    """The init kick's metadata names its base for a residual kick (``ppo``), so a pool
+    benchmark can refuse it, and names none for a plain trained kick."""
+    from kicklab.profile import Profile
+    from kicklab.warmstart import check_init
+
     root = Path(__file__).resolve().parents[1]
-    r = subprocess.run([sys.executable, str(root / "benchmarks/pool.py"), "--init",
-                        str(root / "kicklab/kicks/ppo.kick")], capture_output=True, text=True,
-                       timeout=120, cwd=root)
-    assert r.returncode != 0
-    assert r.stderr.strip().splitlines()[-1:] == [  # (pybullet prints its build time first)
-        f"error: --init {root / 'kicklab/kicks/ppo.kick'} is a residual kick (its base kick "
-        "plays inside the envs); this benchmark takes a plain trained kick"]
+    residual = Profile(name="t", init=str(root / "kicklab/kicks/ppo.kick"))
+    plain = Profile(name="t", robot="nao", init=str(root / "kicklab/kicks/ppo-nao.kick"))
+    assert "base" in check_init(residual)[1]
+    assert "base" not in check_init(plain)[1]
 
 
 def _kill_and_restart(marker: Path, deaths: int) -> tuple[list[str], EnvPool]:

@@ -6,7 +6,7 @@ import pytest
 
 from kicklab.env import make_env
 from kicklab.errors import KicklabError
-from kicklab.profiles import Profile, bundled_profiles, load_profile
+from kicklab.profile import Profile, bundled_profiles, load_profile
 
 MAIN = ("straight", "multidir", "nao-straight", "nao-multidir")
 

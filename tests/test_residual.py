@@ -15,8 +15,9 @@ from kicklab.kickfile import read_kick_file, save_kick_file
 from kicklab.kicks import load_kick
 from kicklab.kicks.policy import PolicyKick
 from kicklab.kicks.residual import ResidualKick, combine, own_tensors, pack_base
-from kicklab.profiles import Profile
+from kicklab.profile import Profile
 from kicklab.robot import WORLD_VERSION
+from kicklab.training import training_env
 
 SEEDS = (3, 4)
 
@@ -76,8 +77,8 @@ def test_combine_clips_the_residual_and_the_sum():
 
 def test_zero_actions_in_a_residual_env_play_the_base_kick():
     """With zero residual actions, a ResidualEnv's episode is the base kick's own episode."""
-    plain, wrapped = make_env("naotoe", "straight"), make_env("naotoe", "straight",
-                                                              base_kick="keyframe")
+    plain = make_env("naotoe", "straight")
+    wrapped = training_env({"robot": "naotoe", "task": "straight"}, base_kick="keyframe")
     try:
         kick = load_kick("keyframe")
         for seed in SEEDS:
@@ -197,14 +198,14 @@ def test_a_residual_profile_needs_an_init_kick():
     """residual = true without an init kick is a profile error."""
     with pytest.raises(KicklabError, match="residual needs an init kick"):
         Profile(residual=True)
-    assert Profile(residual=True, init="keyframe").env_kwargs()["base_kick"] == "keyframe"
+    assert Profile(residual=True, init="keyframe").base_kick == "keyframe"
 
 
 def test_zero_action_layer_makes_the_mean_action_zero():
     """After zero_action_layer, the policy's deterministic action is 0 for any observation
     and its std is the one given."""
-    from kicklab.runs import zero_action_layer
     from kicklab.training import build_model
+    from kicklab.warmstart import zero_action_layer
 
     env = make_env("naotoe", "straight")
     try:

@@ -37,7 +37,7 @@ def test_env_no_credit_for_falling_kick():
 def test_multidir_oracle_bound():
     """The multidir oracle: a kick reaching every desired distance scores 100, a fall scores
     only its fall term, and a kick must reach 4.70 m every time for a mean reward of 75."""
-    from benchmarks.multidir_bound import needed_distance, oracle_reward
+    from kicklab.bounds import needed_distance, oracle_reward
 
     desired = np.linspace(3.0, 10.0, 71)
     far = oracle_reward(np.array([12.0]), np.array([88]), np.array([False]), desired)
@@ -51,7 +51,7 @@ def test_multidir_oracle_bound():
 
 def test_as_kicked_score_matches_the_reward_and_never_beats_the_oracle():
     """A kick landing on the one target scores 100 there; as kicked never beats the oracle."""
-    from benchmarks.multidir_bound import as_kicked_reward, oracle_reward
+    from kicklab.bounds import as_kicked_reward, oracle_reward
 
     on_target = as_kicked_reward(np.array([[5.0, 0.0]]), np.array([88]), np.array([False]),
                                  np.array([0.0]), np.array([5.0]))
@@ -68,7 +68,7 @@ def test_as_kicked_score_matches_the_reward_and_never_beats_the_oracle():
 def test_distance_only_score_lies_between_as_kicked_and_the_oracle():
     """Cutting each kick to the best length in its own direction scores at least as kicked
     and at most the oracle; a straight 10 m kick against 30 deg targets scores 100 (1 - sin 30)."""
-    from benchmarks.multidir_bound import as_kicked_reward, distance_only_reward, oracle_reward
+    from kicklab.bounds import as_kicked_reward, distance_only_reward, oracle_reward
 
     one = distance_only_reward(np.array([10.0]), np.array([0.0]), np.array([88]),
                                np.array([False]), np.array([30.0]), np.array([5.0]))

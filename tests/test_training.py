@@ -17,7 +17,7 @@ from kicklab.errors import KicklabError
 from kicklab.imitation import clone_into
 from kicklab.kicks import load_kick
 from kicklab.pool import EnvPool, Episode
-from kicklab.profiles import load_profile
+from kicklab.profile import load_profile
 from kicklab.runs import RunFolder
 from kicklab.training import MIN_VAR, Normaliser, build_model, episodes_to_buffer
 
@@ -125,7 +125,7 @@ def test_straight_kick_opened_for_multidir_ignores_the_task_inputs(env):
     direction and distance, and the normaliser holds the multidir ranges for them."""
     import math
 
-    from kicklab.runs import open_task_inputs
+    from kicklab.warmstart import open_task_inputs
 
     p = load_profile("multidir")
     model = build_model(p, env.observation_space, env.action_space, 0)

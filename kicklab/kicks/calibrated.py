@@ -2,19 +2,20 @@
 
 A multi-directional kick is asked for a direction and a distance, but where its ball ends
 also depends on where the ball lies at the trigger: the same command sends the ball 1.0-1.6 m
-farther or shorter from one start to the next (BENCHMARKS.md, "Calibrating the command").
-Part of that is predictable from the first observation.  A ``CommandModel`` holds, for each
-command of a grid, a ridge regression from a few observed features (the ball's position and
-velocity relative to the torso, the torso's tilt, the ball's angle) to the ball's end point,
-with the spread left over and the command's fall rate.  ``CalibratedKick`` asks the model,
-at the first learning cycle, which command's predicted end scores best for the desired
-target, and plays its kick with that command in the observation's direction and distance
-entries for the whole kick.  The kick itself is unchanged.
+farther or shorter from one start to the next (docs/benchmarks/aiming.md, "Calibrating the
+command").  Part of that is predictable from the first observation.  A ``CommandModel``
+holds, for each command of a grid, a ridge regression from a few observed features (the
+ball's position and velocity relative to the torso, the torso's tilt, the ball's angle) to
+the ball's end point, with the spread left over and the command's fall rate.
+``CalibratedKick`` asks the model, at the first learning cycle, which command's predicted
+end scores best for the desired target, and plays its kick with that command in the
+observation's direction and distance entries for the whole kick.  The kick itself is
+unchanged.
 
 The model is fitted from kicks played with every command of the grid on many start states
-(``sample_commands``, ``fit_command_model``); ``benchmarks/calibrate.py`` does both and writes
-a kick file that carries the model (tensors under ``calibration/``, its description in the
-metadata's ``calibration`` entry).
+(``sample_commands``, ``fit_command_model``); ``kicklab calibrate`` (``kicklab.calibrate``)
+does both and writes a kick file that carries the model (tensors under ``calibration/``, its
+description in the metadata's ``calibration`` entry).
 """
 
 from __future__ import annotations

@@ -22,7 +22,6 @@ from typing import Any
 import numpy as np
 import torch
 
-from kicklab.env import STRAIGHT_DIRECTION, STRAIGHT_DISTANCE
 from kicklab.errors import KicklabError
 from kicklab.kickfile import (
     OBS_CLIP,
@@ -32,6 +31,7 @@ from kicklab.kickfile import (
     read_kick_file,
 )
 from kicklab.layout import DISTANCE_SCALE, LAYOUT_VERSION, ActionMap, task_columns
+from kicklab.rewards import STRAIGHT_DIRECTION, STRAIGHT_DISTANCE
 from kicklab.robot import WORLD_VERSION, get_robot
 
 ACTIVATIONS: dict[str, type[torch.nn.Module]] = {"tanh": torch.nn.Tanh, "relu": torch.nn.ReLU}
@@ -72,7 +72,8 @@ class PolicyKick:
 
     @classmethod
     def from_file(cls, path: str | Path, trust: bool = False, world: int = WORLD_VERSION):
-        """The kick of a ``.kick`` file (or, trusted, an SB3 ``.zip``) for this layout: a
+        """The kick of a ``.kick`` file or an SB3 ``.zip`` (read as weights; one that loads
+        only by unpickling needs ``trust``) for this layout: a
         ``PolicyKick``, or a ``ResidualKick`` on the base the file carries; a file made in
         an older world than ``world`` (this one, unless a kick file of another world loads
         it as its base) is carried into it (``kicklab.kicks.carried``)."""

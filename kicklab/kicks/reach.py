@@ -1,11 +1,11 @@
 """A kick with a reach correction: another kick's actions, moved for a ball lying far ahead.
 
-A trained straight kick that meets the ball well from near starts can miss it from far
-ones (BENCHMARKS.md, "The starts the straight kick misses").  A reach kick plays its
-``base`` kick and, when the ball lies farther ahead of the torso than ``reach_ref`` at
-the first learning cycle, adds ``gain * ramp`` to the angle half of each listed leg
-joint's action on every cycle, with ``ramp = clip((ahead - reach_ref) / reach_span, 0, 1)``.
-Nearer starts play the base kick unchanged.  File format (TOML)::
+A trained straight kick that meets the ball well from near starts can miss it from far ones
+(docs/benchmarks/limits.md, "The starts the straight kick misses").  A reach kick plays its
+``base`` kick and, when the ball lies farther ahead of the torso than ``reach_ref`` at the
+first learning cycle, adds ``gain * ramp`` to the angle half of each listed leg joint's
+action on every cycle, with ``ramp = clip((ahead - reach_ref) / reach_span, 0, 1)``.  Nearer
+starts play the base kick unchanged.  File format (TOML)::
 
     name = "ppo-reach"
     robot = "naotoe"

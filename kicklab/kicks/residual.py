@@ -2,9 +2,9 @@
 
 A run with ``residual = true`` (profile) trains PPO on what it adds to its ``--init`` kick, a
 keyframe or reach kick, instead of cloning that kick into the network first.  Cloning a tuned
-aim kick cost ~12 of its 61.5 reward points (BENCHMARKS.md, "Aim kicks"): these kicks move
-with action errors of 0.01.  Here the policy starts with its action layer at zero, so the
-run's first rollouts play the base kick itself, plus PPO's exploration noise.
+aim kick cost ~12 of its 61.5 reward points (docs/benchmarks/aiming.md, "Aim kicks"): these
+kicks move with action errors of 0.01.  Here the policy starts with its action layer at
+zero, so the run's first rollouts play the base kick itself, plus PPO's exploration noise.
 
 Both halves use one formula, ``combine``: during training ``ResidualEnv`` adds the base
 kick's action to the sampled one inside the env; a trained ``ResidualKick`` adds it to the

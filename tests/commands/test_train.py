@@ -210,7 +210,7 @@ def test_init_from_a_residual_kick_goes_on_as_a_residual_run(runner, tmp_path, q
     """--init with a residual kick makes the new run residual over the same base (also a
     multidir run from a straight residual kick), and its kick carries that base."""
     from kicklab.kicks.residual import ResidualKick
-    from kicklab.profiles import load_profile
+    from kicklab.profile import load_profile
 
     _residual_run(runner, tmp_path, quick_run, "r1")
     result = runner.invoke(cli, ["train", "--multi-dir", "--envs", "2", "--steps", "100",
@@ -446,7 +446,7 @@ def test_multi_dir_works_as_written(runner):
 def test_resume_without_a_checkpoint_is_refused_and_changes_nothing(runner):
     """--resume of a run that has no checkpoint is one line saying what the folder holds and
     how to start afresh; it trains nothing and writes nothing."""
-    from kicklab.profiles import load_profile
+    from kicklab.profile import load_profile
 
     run = RunFolder.create("runs", "early", load_profile("quick"), "kicklab train --name early")
     before = {p.name: p.read_bytes() for p in run.path.iterdir() if p.is_file()}

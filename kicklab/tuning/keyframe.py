@@ -1,36 +1,40 @@
-"""Tune the hand-designed keyframe kick's few angles with CMA-ES (the ``cma`` package).
+"""Tune the hand-designed keyframe kick's few angles with CMA-ES.
 
-    python benchmarks/tune_keyframe.py --evals 240 --episodes 8 --substeps 1 2 --seed 7 \\
-        --out kicklab/kicks/keyframe.toml
-
-The motion is designed by hand -- shift the weight onto the left foot, wind
-the right leg up, swing it through the ball, recover to the stand pose -- and
-only its angles and phase lengths are searched, starting from the hand-made
-values in ``PARAMS``.  Each candidate plays seeded episodes 0..N-1 of the
-straight task at every listed physics substep count, so the kick found must
-work whatever the step size.  The score rewards ball distance (30% of it after
-a fall), standing through the 88 cycles, and kicks of >= 2.2 m that stay up,
-and subtracts the spread of the mean distance between substep counts
-(``--objective distance``: the ball's forward distance alone, falls allowed -- how
-far this kick shape can get the ball at all).  ``--robot nao`` tunes the same
-motion without the toe joints.  The best candidate is written as a keyframe TOML
-file with this command in it.
+The motion is designed by hand -- shift the weight onto the left foot, wind the right leg
+up, swing it through the ball, recover to the stand pose -- and only its angles and phase
+lengths are searched, starting from the hand-made values in ``PARAMS``.  Each candidate plays
+seeded episodes 0..N-1 of the straight task at every listed physics substep count, so the
+kick found must work whatever the step size.  The score rewards ball distance (30% of it
+after a fall), standing through the 88 cycles, and kicks of >= 2.2 m that stay up, and
+subtracts the spread of the mean distance between substep counts (objective "distance": the
+ball's forward distance alone, falls allowed -- how far this kick shape can get the ball at
+all).  The best candidate is a keyframe TOML file (``to_toml``).
 """
 
 from __future__ import annotations
 
-import argparse
-import sys
-from dataclasses import replace
+import tomllib
+from collections.abc import Callable
+from dataclasses import dataclass, replace
 from pathlib import Path
 
 import numpy as np
 
-from kicklab.env import make_env
-from kicklab.episodes import run_episode
-from kicklab.kicks import read_keyframe
+from kicklab.episodes import EpisodeResult
+from kicklab.errors import KicklabError
+from kicklab.evaluation import KickInfo, Scenario
 from kicklab.kicks.carried import world_of
 from kicklab.robot import WORLD_VERSION
+from kicklab.tuning.search import (
+    Candidate,
+    Report,
+    candidate_folder,
+    check_counts,
+    cma_search,
+    play_groups,
+    quiet,
+    write_candidate,
+)
 from kicklab.world import PhysicsSettings
 
 #: name: (low, high, hand-made start) -- degrees, or cycles for the *_cycles entries
@@ -143,11 +147,9 @@ def _reach_swing(c: dict[str, float]) -> dict[str, tuple[float, float]]:
     return {"lle3": (STAND["hip"] + c["lean"] + c["swing_lean"], 3.0)}
 
 
-def from_toml(path: str) -> dict[str, float]:
+def from_toml(path: str | Path) -> dict[str, float]:
     """The parameters of a keyframe file written by ``to_toml``."""
-    import tomllib
-
-    whole = tomllib.loads(open(path).read())
+    whole = tomllib.loads(Path(path).read_text())
     raw = whole["phase"]
     j = [{k: v["angle"] for k, v in p["joints"].items()} for p in raw]
     # the shift is the right hip roll's lean: -lle2 (world 2) or +lle2 (world 1, whose left
@@ -169,25 +171,55 @@ def from_toml(path: str) -> dict[str, float]:
             **{k: v for k, v in adapt.items() if v is not None}}
 
 
-def evaluate(envs, path: str, episodes: int, good_bonus: float = 2.0,
-             objective: str = "kick") -> tuple[float, list[float], int, int]:
-    """(score, mean distance per env, falls, good kicks) on seeds 0..episodes-1 in each env.
-
-    ``objective`` "kick" scores a kick that stays up; "distance" scores the ball's
-    forward distance alone, falls allowed (how far any kick of this shape gets the ball).
-    """
-    kick = read_keyframe(path)
-    value, means, falls, good = 0.0, [], 0, 0
-    for env in envs:
-        rows = [run_episode(env, kick, s) for s in range(episodes)]
-        means.append(float(np.mean([r.distance for r in rows])))
-        falls += sum(r.fell for r in rows)
-        good += sum(r.distance >= 2.0 and not r.fell for r in rows)
-        value += float(np.mean([_score(r, good_bonus, objective) for r in rows]))
-    return value / len(envs) - (max(means) - min(means)), means, falls, good
+OBJECTIVES = ("kick", "distance")
 
 
-def _score(r, good_bonus: float, objective: str) -> float:
+def start_values(path: str | Path) -> dict[str, float]:
+    """``from_toml`` of a ``--start`` file; a file it cannot read is a KicklabError."""
+    try:
+        return from_toml(path)
+    except OSError as e:
+        raise KicklabError(f"--start {path}: cannot read it ({e.strerror})") from None
+    except (KeyError, IndexError, TypeError, ValueError, tomllib.TOMLDecodeError):
+        raise KicklabError(f"--start {path}: not a keyframe file of this search's shape "
+                           "(four phases: shift, wind up, swing, recover)") from None
+
+
+@dataclass(frozen=True)
+class KeyframeSearch:
+    """What the keyframe search does (the ``kicklab tune keyframe`` options)."""
+
+    robot: str = "naotoe"
+    evals: int = 240
+    episodes: int = 8
+    substeps: tuple[int, ...] = (1, 2)
+    seed: int = 7
+    sigma: float = 0.15
+    start: str | None = None  #: a keyframe file written by ``to_toml`` to start from
+    reach: bool = False  #: also search REACH_PARAMS
+    adapt: bool = False  #: also search ADAPT_PARAMS
+    only_adapt: bool = False  #: search only ADAPT_PARAMS; the rest stays ``start``'s
+    objective: str = "kick"
+    good_bonus: float = 2.0
+    workers: int = 2
+
+
+@dataclass(frozen=True)
+class Score:
+    """A candidate's score, mean distance per substep count, falls and good kicks."""
+
+    value: float
+    means: tuple[float, ...]
+    falls: int
+    good: int
+
+    def detail(self) -> str:
+        """The figures as one line."""
+        return (f"means {' '.join(f'{m:.2f}' for m in self.means)} falls {self.falls} "
+                f"good {self.good}")
+
+
+def episode_score(r: EpisodeResult, good_bonus: float, objective: str) -> float:
     """One episode's score under the objective."""
     if objective == "distance":
         return float(r.ball_end[0])
@@ -195,73 +227,77 @@ def _score(r, good_bonus: float, objective: str) -> float:
             + good_bonus * (r.distance >= 2.2 and not r.fell))
 
 
-def main() -> None:
-    """Run CMA-ES and write the best kick."""
-    import cma
+def score(per_substeps: list[list[EpisodeResult]], good_bonus: float = 2.0,
+          objective: str = "kick") -> Score:
+    """The ``Score`` of one candidate's episodes at each substep count."""
+    value, means, falls, good = 0.0, [], 0, 0
+    for rows in per_substeps:
+        means.append(float(np.mean([r.distance for r in rows])))
+        falls += sum(r.fell for r in rows)
+        good += sum(r.distance >= 2.0 and not r.fell for r in rows)
+        value += float(np.mean([episode_score(r, good_bonus, objective) for r in rows]))
+    return Score(value / len(per_substeps) - (max(means) - min(means)), tuple(means), falls, good)
 
-    ap = argparse.ArgumentParser(description=__doc__.split("\n")[0])
-    ap.add_argument("--robot", choices=["naotoe", "nao"], default="naotoe")
-    ap.add_argument("--evals", type=int, default=240)
-    ap.add_argument("--episodes", type=int, default=8)
-    ap.add_argument("--substeps", type=int, nargs="+", default=[1, 2])
-    ap.add_argument("--seed", type=int, default=7)
-    ap.add_argument("--out", default="keyframe-tuned.toml")
-    ap.add_argument("--start", help="a keyframe file written by this script to start from "
-                    "instead of the hand-made values")
-    ap.add_argument("--sigma", type=float, default=0.15)
-    ap.add_argument("--name", help="the kick's name in the file (default keyframe, "
-                    "keyframe-nao)")
-    ap.add_argument("--reach", action="store_true",
-                    help="also search a support-toe bend and a swing-phase lean (more reach)")
-    ap.add_argument("--adapt", action="store_true",
-                    help="also search reach gains: swing hip and knee, support lean and ankle "
-                    "follow the ball's distance at the trigger")
-    ap.add_argument("--only-adapt", action="store_true",
-                    help="search only the --adapt gains; every other value stays --start's")
-    ap.add_argument("--objective", choices=["kick", "distance"], default="kick",
-                    help="kick: long kicks that stay up; distance: ball distance alone, "
-                    "falls allowed")
-    ap.add_argument("--good-bonus", type=float, default=2.0,
-                    help="score added per kick of >= 2.2 m that stays up")
-    args = ap.parse_args()
-    command = "python benchmarks/tune_keyframe.py " + " ".join(sys.argv[1:])
-    envs = [make_env(args.robot, "straight", physics=replace(PhysicsSettings(), substeps=s))
-            for s in args.substeps]
-    params = {**PARAMS, **(REACH_PARAMS if args.reach else {}),
-              **(ADAPT_PARAMS if args.adapt or args.only_adapt else {})}
-    given = from_toml(args.start) if args.start else {}
+
+def search_space(s: KeyframeSearch) -> tuple[dict, dict[str, float], dict[str, float]]:
+    """(the searched params, their start values, the values held fixed)."""
+    params = {**PARAMS, **(REACH_PARAMS if s.reach else {}),
+              **(ADAPT_PARAMS if s.adapt or s.only_adapt else {})}
+    given = start_values(s.start) if s.start else {}
     start = {k: v[2] for k, v in params.items()}
     start.update({k: v for k, v in given.items() if k in params})
-    fixed = {}
-    if args.only_adapt:  # the kick as it is (--reach values included); CMA-ES moves the gains
+    fixed: dict[str, float] = {}
+    if s.only_adapt:  # the kick as it is (--reach values included); CMA-ES moves the gains
         fixed = {k: v for k, v in {**start, **given}.items() if k not in ADAPT_PARAMS}
         params = {k: v for k, v in params.items() if k in ADAPT_PARAMS}
+    return params, start, fixed
+
+
+def check_search(s: KeyframeSearch) -> None:
+    """Counts at least 1, a positive step size, a known objective (else a KicklabError)."""
+    check_counts(evals=s.evals, episodes=s.episodes, workers=s.workers)
+    if s.sigma <= 0 or not s.substeps or min(s.substeps) < 1:
+        raise KicklabError("--sigma must be > 0 and every --substeps >= 1")
+    if s.objective not in OBJECTIVES:
+        raise KicklabError(f"--objective {s.objective!r}: choose one of {', '.join(OBJECTIVES)}")
+    if s.start:
+        start_values(s.start)
+
+
+def _envs(substeps: tuple[int, ...]) -> list[dict]:
+    return [{"physics": replace(PhysicsSettings(), substeps=n)} for n in substeps]
+
+
+def tune_keyframe(s: KeyframeSearch, on_best: Callable[[dict[str, float], int, Score], None],
+                  report: Report = quiet) -> tuple[dict[str, float], Score]:
+    """Run CMA-ES over the keyframe parameters; ``on_best(candidate, index, score)`` each
+    time a candidate beats every earlier one (the best is the last one given)."""
+    check_search(s)
+    params, start, fixed = search_space(s)
     x0 = np.array([(start[k] - lo) / (hi - lo) for k, (lo, hi, _) in params.items()])
-    es = cma.CMAEvolutionStrategy(x0, args.sigma, {"bounds": [0, 1], "seed": args.seed,
-                                             "popsize": 10, "maxfevals": args.evals,
-                                             "verbose": -9, "tolflatfitness": 1000})
-    best, tmp, i = -1e9, args.out + ".candidate", 0
-    while not es.stop():
-        xs, losses = es.ask(), []
-        for x in xs:
-            cand = {**fixed, **decode(x, params)}
-            with open(tmp, "w") as fh:
-                fh.write(to_toml(cand, robot=args.robot))
-            score, means, falls, good = evaluate(envs, tmp, args.episodes, args.good_bonus,
-                                                    args.objective)
-            print(f"{i:3d} score {score:6.2f} means {' '.join(f'{m:.2f}' for m in means)} "
-                  f"falls {falls} good {good}", flush=True)
-            if score > best:
-                best = score
-                with open(args.out, "w") as fh:
-                    fh.write(to_toml(cand, f"{command} (evaluation {i}, score {score:.2f})",
-                                     args.robot, args.name))
-            losses.append(-score)
-            i += 1
-        es.tell(xs, losses)
-    Path(tmp).unlink(missing_ok=True)
-    print("best score", best)
+    scenarios = [Scenario(seed) for seed in range(s.episodes)]
+    state = {"index": 0, "best": None}
 
+    def scores_of(xs) -> list[float]:
+        cands = [{**fixed, **decode(x, params)} for x in xs]
+        with candidate_folder() as folder:
+            infos = [KickInfo(write_candidate(folder, state["index"] + i,
+                                              to_toml(c, robot=s.robot)), s.robot, "straight")
+                     for i, c in enumerate(cands)]
+            groups = [(info, scenarios, kw) for info in infos for kw in _envs(s.substeps)]
+            rows = play_groups(groups, s.workers, report,
+                               f"evaluations {state['index'] + 1}..{state['index'] + len(xs)}")
+        n = len(s.substeps)
+        out = []
+        for i, c in enumerate(cands):
+            sc = score(rows[i * n:(i + 1) * n], s.good_bonus, s.objective)
+            report(Candidate(state["index"], sc.value, sc.detail()))
+            if state["best"] is None or sc.value > state["best"][1].value:
+                state["best"] = (c, sc)
+                on_best(c, state["index"], sc)
+            state["index"] += 1
+            out.append(sc.value)
+        return out
 
-if __name__ == "__main__":
-    main()
+    cma_search(x0, s.sigma, s.seed, s.evals, scores_of, report, popsize=10, bounds=(0.0, 1.0))
+    return state["best"]
