@@ -3,7 +3,7 @@
     python benchmarks/action_map.py [--steps 20000] [--seeds 0 1]
 
 Trains SB3's PPO (paper defaults: lr 3e-4, gamma 0.99, 2 x 64 layers, n_steps
-2048, 32 minibatches; initial policy std 0.05, see issue 3's notes) on the
+2048, 32 minibatches; initial policy std 0.05, as in the pool benchmarks) on the
 NAOToe straight kick with each map, same seeds, and prints the mean reward,
 ball distance and fall rate of the last 200 episodes and of the first 200.
 """

@@ -2,8 +2,8 @@
 
     python -m benchmarks.ball_flight [KICK ...] [--episodes 100] [--first-seed 900000000]
 
-kicklab steps physics once per 20 ms cycle (chosen for the robot).  Until stop 7
-Bullet's own bounce at that step came back too high (restitution ~0.9) and chipped
+kicklab steps physics once per 20 ms cycle (chosen for the robot).  Before the
+ball-landing fix Bullet's own bounce at that step came back too high (restitution ~0.9) and chipped
 kicks went up to 10 % too far; ``kicklab.ball.BallStep`` now solves landings in
 closed form.  This script checks what is left of the step dependence.  For each
 kick it plays seeded straight episodes, takes the ball's state (position, velocity,

@@ -17,8 +17,8 @@ last update.  The ideal rate is the sum of the workers' single-env episode
 rates, measured with ``workers`` processes each stepping one env in a plain loop
 with the policy the variants start from (the fresh network with the profile's
 ``init_std``, or the ``--init`` kick), so that its kicks fall and end as often as
-the variants' do; the async pool's ratio to it is its efficiency.  (Until stop 21
-the ideal loop acted with noise of std 0.05 around the start pose: 3x the falls of
+the variants' do; the async pool's ratio to it is its efficiency.  (In earlier
+versions the ideal loop acted with noise of std 0.05 around the start pose: 3x the falls of
 std 0.02, and ~7% more episodes per second.)  Rollouts hold ``n_steps * envs``
 transitions in every variant.
 ``--init KICK`` starts every variant from a trained kick file's weights (and normaliser),

@@ -9,11 +9,10 @@ from rich.console import Console
 from rich.progress import BarColumn, MofNCompleteColumn, Progress, TextColumn, TimeElapsedColumn
 from rich.table import Table
 
+from kicklab.commands._options import robot_option, seed_option, task_option, trust_option
 from kicklab.errors import KicklabError
 from kicklab.outputs import CAMERAS, check_frames_dir, check_size, check_writable
-from kicklab.robot import ROBOTS, get_robot
-
-TASKS = ("straight", "multidir")
+from kicklab.robot import get_robot
 
 
 class SizeType(click.ParamType):
@@ -89,13 +88,9 @@ def _task_for(kick, ref: str, task: str | None) -> str:
 @click.argument("out", type=click.Path(path_type=Path))
 @click.option("--kick", "kick_ref", default="keyframe", show_default=True,
               help="Bundled kick name or path to a kick file.")
-@click.option("--robot", default="naotoe", show_default=True,
-              help=f"Robot model: {' | '.join(ROBOTS)}.")
-@click.option("--task", type=click.Choice(TASKS), default=None,
-              help="Kick task (default: the kick's own). A straight kick in the multidir "
-                   "task kicks straight at random desired targets.")
-@click.option("--seed", type=click.IntRange(min=0), default=0, show_default=True,
-              help="Seed of the first episode; episode k uses seed + k - 1.")
+@robot_option()
+@task_option()
+@seed_option(0, "Seed of the first episode; episode k uses seed + k - 1.")
 @click.option("--episodes", type=click.IntRange(min=1), default=1, show_default=True,
               help="Number of episodes, one after the other in the video.")
 @click.option("--size", type=SizeType(), default="640x360", show_default=True,
@@ -104,9 +99,7 @@ def _task_for(kick, ref: str, task: str | None) -> str:
               show_default=True, help="Camera placement.")
 @click.option("--frames", "frames_dir", type=click.Path(path_type=Path),
               help="Also write every frame as a PNG into this directory.")
-@click.option("--trust", is_flag=True,
-              help="Allow a kick file that needs unpickling (an SB3 .zip); only for files "
-                   "you trust.")
+@trust_option()
 def command(out: Path, kick_ref: str, robot: str, task: str | None, seed: int, episodes: int,
             size: tuple[int, int], camera: str, frames_dir: Path | None, trust: bool) -> None:
     """Render episodes of a kick to OUT (an .mp4 video, 50 frames per second)."""

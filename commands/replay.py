@@ -8,9 +8,10 @@ import click
 from rich.console import Console
 from rich.table import Table
 
+from kicklab.commands._options import robot_option
 from kicklab.errors import KicklabError
 from kicklab.outputs import check_writable
-from kicklab.robot import ROBOTS, get_robot
+from kicklab.robot import get_robot
 
 
 def _ball(text: str | None) -> tuple[float, ...] | None:
@@ -58,8 +59,7 @@ def _outcome_table(c, with_run: bool) -> Table:
 @click.argument("commands", type=click.Path(path_type=Path))
 @click.option("--run", "run_file", type=click.Path(path_type=Path),
               help="SimSpark recording of these commands (<motion>_run.csv): compare with it.")
-@click.option("--robot", default="naotoe", show_default=True,
-              help=f"Robot model: {' | '.join(ROBOTS)}.")
+@robot_option()
 @click.option("--ball", "ball_text", metavar="X,Y[,Z]",
               help="Ball placement in m (default: the recording's, else out of the way).")
 @click.option("--video", type=click.Path(path_type=Path), help="Also render an .mp4 video.")

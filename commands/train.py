@@ -11,6 +11,7 @@ from rich.live import Live
 from rich.spinner import Spinner
 from rich.table import Table
 
+from kicklab.commands._options import multi_dir_option, robot_option
 from kicklab.errors import KicklabError
 
 #: the profile used when --profile is not given, by (robot, task)
@@ -119,9 +120,8 @@ def _open_run(resume, profile, multi_dir, robot, name, runs_dir, overrides, sett
 @click.command()
 @click.option("--profile", "profile", metavar="P",
               help="bundled profile name or a .toml path (default: by robot and task)")
-@click.option("--multi-dir", is_flag=True, help="the multi-directional task (direction and "
-              "distance as inputs)")
-@click.option("--robot", type=click.Choice(["naotoe", "nao"]))
+@multi_dir_option()
+@robot_option(None)
 @click.option("--envs", type=int, help="envs in the pool")
 @click.option("--workers", type=int, help="worker processes (each owns envs/workers envs)")
 @click.option("--steps", type=int, help="budget in real transitions")

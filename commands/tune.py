@@ -12,7 +12,7 @@ from rich.progress import BarColumn, MofNCompleteColumn, Progress, TextColumn, T
 from rich.table import Table
 
 from kicklab.commands._cmdline import command_line
-from kicklab.commands._options import workers_option
+from kicklab.commands._options import robot_option, workers_option
 from kicklab.errors import KicklabError
 
 
@@ -121,8 +121,7 @@ def command() -> None:
 
 # --- keyframe --------------------------------------------------------------------------------
 @command.command("keyframe")
-@click.option("--robot", type=click.Choice(("naotoe", "nao")), default="naotoe",
-              show_default=True, help="Robot model.")
+@robot_option()
 @click.option("--evals", type=int, default=240, show_default=True,
               help="CMA-ES evaluations in all.")
 @click.option("--episodes", type=int, default=8, show_default=True,

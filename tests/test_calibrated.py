@@ -33,7 +33,7 @@ from kicklab.warmstart import check_init
 
 N_FEATURES = len(feature_columns("naotoe"))
 ROOT = Path(__file__).resolve().parents[1]
-#: the kick the bundled ppo-multidir calibrates (stop 22's kick)
+#: the kick the bundled ppo-multidir calibrates (update 147 of trained/ppo-multidir-8)
 UNCALIBRATED = ROOT / "trained/ppo-multidir-8/kicks/update-00147.kick"
 
 
@@ -141,7 +141,7 @@ def test_calibrated_kick_plays_its_kick_with_the_picked_command():
 
 @pytest.fixture(scope="module")
 def calibrated_file(tmp_path_factory):
-    """Stop 22's multidir kick with an exact model written to a kick file."""
+    """The multidir kick of trained/ppo-multidir-8 (update 147) with an exact model in a file."""
     path = tmp_path_factory.mktemp("cal") / "cal.kick"
     model = exact_model([(a, d) for a in (-20.0, 0.0, 20.0) for d in (3.0, 6.0, 9.0)])
     write_calibrated(UNCALIBRATED, path, model, {"from": str(UNCALIBRATED), "seeds": 0})
