@@ -20,8 +20,8 @@ KICKS = 200
 #: errors), recorded falls %).  These kicks were learned in world 1 and have not
 #: been re-learned yet; the figures guard against unnoticed changes, not for quality.
 RECORDED = {
-    "ppo": (2.08, 0.35, 34.5),
-    "ppo-left": (2.08, 0.35, 34.5),
+    "ppo": (3.71, 0.25, 4.5),
+    "ppo-left": (3.71, 0.25, 4.5),
     "ppo-nao": (0.51, 0.25, 28.0),
     "ppo-multidir": (26.9, 5.0, 54.5),
     "ppo-nao-multidir": (-0.05, 5.0, 69.5),

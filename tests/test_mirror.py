@@ -226,9 +226,9 @@ def test_a_mirrored_kick_file_carries_its_source_and_mirrors_back(tmp_path):
     same tensors and metadata as ppo.kick (name aside)."""
     left, back = tmp_path / "l.kick", tmp_path / "r.kick"
     write_mirror("ppo", left, None, "test")
-    write_mirror(str(left), back, "ppo-straight-4", "test")
-    assert isinstance(load_kick(str(left)), MirroredKick)
     t0, m0 = read_kick_file(bundled_kicks()["ppo"])
+    write_mirror(str(left), back, m0["name"], "test")
+    assert isinstance(load_kick(str(left)), MirroredKick)
     t1, m1 = read_kick_file(left)
     t2, m2 = read_kick_file(back)
     assert m1["leg"] == "left" and m1["mirror"]["of"] == m0["name"] and m1["name"] == "l"
