@@ -86,7 +86,7 @@ def test_zero_offset_plays_the_base_exactly(env, ppo):
 def test_aim_file_loads_and_is_a_multidir_kick(tmp_path):
     """A file with only aim tables loads; the kick says it is for the multidir task."""
     path = tmp_path / "aim.toml"
-    path.write_text('name = "a"\nbase = "ppo"\naim_full = 30.0\n[aim_left]\nrle2 = 0.1\n'
+    path.write_text('name = "a"\nworld = 3\nbase = "ppo"\naim_full = 30.0\n[aim_left]\nrle2 = 0.1\n'
                     '[shorten]\nrle4 = -0.2\n')
     kick = load_kick(str(path))
     assert kick.meta["task"] == "multidir" and kick.aim.full_deg == 30.0
@@ -130,7 +130,7 @@ def test_residual_distances_file_round_trips_and_needs_a_residual_base(tmp_path,
     from kicklab.tuning.aim import aim_toml
 
     path = tmp_path / "aim.toml"
-    path.write_text('name = "a"\nbase = "ppo"\nresidual_distances = [5.0, 8.0]\n')
+    path.write_text('name = "a"\nworld = 3\nbase = "ppo"\nresidual_distances = [5.0, 8.0]\n')
     kick = load_kick(str(path))
     assert kick.aim.residual == (5.0, 8.0)
     path.write_text(aim_toml("a", "ppo", kick.aim, "test"))
@@ -145,7 +145,7 @@ def test_residual_distances_kick_survives_packing_as_a_residual_base(tmp_path, e
     from kicklab.kicks.residual import pack_base, unpack_base
 
     path = tmp_path / "aim.toml"
-    path.write_text('name = "a"\nbase = "ppo"\nresidual_distances = [5.0, 8.0]\n')
+    path.write_text('name = "a"\nworld = 3\nbase = "ppo"\nresidual_distances = [5.0, 8.0]\n')
     kick, back = load_kick(str(path)), unpack_base(*pack_base(path))
     assert back.aim.residual == (5.0, 8.0)
     obs = _obs(env, 10.0, 6.0)
@@ -174,7 +174,7 @@ def test_distance_curve_file_round_trips(tmp_path):
     from kicklab.tuning.aim import aim_toml
 
     path = tmp_path / "aim.toml"
-    path.write_text('name = "a"\nbase = "ppo"\naim_distances = [[3, 0.9], [8, 0]]\n'
+    path.write_text('name = "a"\nworld = 3\nbase = "ppo"\naim_distances = [[3, 0.9], [8, 0]]\n'
                     'residual_distances = [[4.8, 0.0], [4.9, 1.0], [9.0, 0.5]]\n'
                     '[shorten]\nrle4_speed = -1.0\n')
     kick = load_kick(str(path))
@@ -232,7 +232,7 @@ def test_tune_curve_steps_where_the_residual_choice_changes():
 def test_bad_aim_file_is_one_line_naming_file_and_field(tmp_path, body, where):
     """Each bad aim file is one KicklabError line naming the file and the field."""
     path = tmp_path / "aim.toml"
-    path.write_text(f'name = "a"\nbase = "ppo"\n{body}')
+    path.write_text(f'name = "a"\nworld = 3\nbase = "ppo"\n{body}')
     with pytest.raises(KicklabError) as info:
         load_kick(str(path))
     message = str(info.value)

@@ -16,6 +16,7 @@ import dataclasses
 import json
 from collections.abc import Sequence
 from dataclasses import dataclass
+from pathlib import Path
 
 import numpy as np
 
@@ -133,12 +134,28 @@ def _toml_key(key: str) -> str:
     return key if WINDOW_MARK not in key else json.dumps(key)
 
 
+def base_world(base: str) -> int | None:
+    """The world a base kick (bundled name or path) was made in, which its aim file shares so
+    that the base plays uncarried under the offsets (None: the base cannot be read here)."""
+    from kicklab.kickfile import read_kick_file
+    from kicklab.kicks import bundled_kicks, toml_world
+    from kicklab.kicks.carried import world_of
+
+    path = bundled_kicks().get(base) or Path(base)
+    try:
+        return toml_world(path) if path.suffix == ".toml" else world_of(read_kick_file(path)[1])
+    except (KicklabError, OSError):
+        return None
+
+
 def aim_toml(name: str, base: str, aim: Aim, made_by: str,
              by: str = "kicklab tune aim", zeros: bool = False) -> str:
     """The kick file for these gains (found by ``by``); gains that round to 0 are left out
     unless ``zeros`` (a candidate file then holds every table it is searched in)."""
+    world = base_world(base)
     lines = [f"# Aim offsets for {base}, found by {by}.",
              f"name = {json.dumps(name)}", f"base = {json.dumps(base)}",
+             *([f"world = {world}"] if world is not None else []),
              f"aim_full = {aim.full_deg!r}",
              f"aim_distances = {spec_toml(aim.distances)}"]
     if aim.residual is not None:
