@@ -1,4 +1,5 @@
-"""Options shared by several commands: one decorator each, the same choices everywhere.
+"""Options shared by several commands: one decorator each, the same choices everywhere, and
+the comma-list option types.
 
 Nothing here imports physics, so ``kicklab --help`` and every command's ``--help`` stay fast.
 """
@@ -49,3 +50,32 @@ def trust_option() -> Callable:
     return click.option("--trust", is_flag=True,
                         help="Allow a kick file that needs unpickling (an SB3 .zip that does "
                              "not load as weights); only for files you trust.")
+
+
+class Numbers(click.ParamType):
+    """``A,B,C`` -> a tuple of numbers (ints with ``integer``)."""
+
+    name = "A,B,..."
+
+    def __init__(self, integer: bool = False) -> None:
+        self.integer = integer
+
+    def convert(self, value, param, ctx) -> tuple:
+        """Parse comma-separated numbers; anything else is a usage error."""
+        if isinstance(value, tuple):
+            return value
+        try:
+            return tuple((int if self.integer else float)(v) for v in str(value).split(","))
+        except ValueError:
+            self.fail(f"{value!r} is not a comma-separated list of "
+                      f"{'integers' if self.integer else 'numbers'}", param, ctx)
+
+
+class Words(click.ParamType):
+    """``a,b,c`` -> a tuple of words."""
+
+    name = "A,B,..."
+
+    def convert(self, value, param, ctx) -> tuple[str, ...]:
+        """Split at commas."""
+        return value if isinstance(value, tuple) else tuple(w for w in str(value).split(",") if w)

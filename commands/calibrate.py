@@ -11,28 +11,12 @@ from rich.progress import BarColumn, MofNCompleteColumn, Progress, TextColumn, T
 from rich.table import Table
 
 from kicklab.commands._cmdline import command_line
-from kicklab.commands._options import trust_option, workers_option
+from kicklab.commands._options import Numbers, trust_option, workers_option
 from kicklab.errors import KicklabError
 
 DIRECTIONS = "-30,-20,-10,0,10,20,30"
 DISTANCES = "3,3.5,4,4.5,5,5.5,6,7,8,9,10"
 FEATURES = "ball,up,ball_angle"
-
-
-class NumberList(click.ParamType):
-    """``A,B,C`` -> a tuple of floats."""
-
-    name = "A,B,..."
-
-    def convert(self, value, param, ctx) -> tuple[float, ...]:
-        """Parse comma-separated numbers; anything else is a usage error."""
-        if isinstance(value, tuple):
-            return value
-        try:
-            out = tuple(float(v) for v in str(value).split(","))
-        except ValueError:
-            self.fail(f"{value!r} is not a comma-separated list of numbers", param, ctx)
-        return out
 
 
 def _progress() -> Progress:
@@ -83,9 +67,9 @@ def _check(infos, n: int, workers: int):
               help="Start states to sample every command on.")
 @click.option("--first-seed", type=click.IntRange(min=0), default=None,
               help="First seed of the start states (default 600,000,000: the fitting band).")
-@click.option("--directions", type=NumberList(), default=DIRECTIONS, show_default=True,
+@click.option("--directions", type=Numbers(), default=DIRECTIONS, show_default=True,
               help="Commanded directions of the grid, deg.")
-@click.option("--distances", type=NumberList(), default=DISTANCES, show_default=True,
+@click.option("--distances", type=Numbers(), default=DISTANCES, show_default=True,
               help="Commanded distances of the grid, m.")
 @click.option("--features", default=FEATURES, show_default=True,
               help="Observation fields the model reads (kicklab.layout), comma-separated.")

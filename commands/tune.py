@@ -12,37 +12,8 @@ from rich.progress import BarColumn, MofNCompleteColumn, Progress, TextColumn, T
 from rich.table import Table
 
 from kicklab.commands._cmdline import command_line
-from kicklab.commands._options import robot_option, workers_option
+from kicklab.commands._options import Numbers, Words, robot_option, workers_option
 from kicklab.errors import KicklabError
-
-
-class Numbers(click.ParamType):
-    """``A,B,C`` -> a tuple of numbers (ints with ``integer``)."""
-
-    name = "A,B,..."
-
-    def __init__(self, integer: bool = False) -> None:
-        self.integer = integer
-
-    def convert(self, value, param, ctx) -> tuple:
-        """Parse comma-separated numbers; anything else is a usage error."""
-        if isinstance(value, tuple):
-            return value
-        try:
-            return tuple((int if self.integer else float)(v) for v in str(value).split(","))
-        except ValueError:
-            self.fail(f"{value!r} is not a comma-separated list of "
-                      f"{'integers' if self.integer else 'numbers'}", param, ctx)
-
-
-class Words(click.ParamType):
-    """``a,b,c`` -> a tuple of words."""
-
-    name = "A,B,..."
-
-    def convert(self, value, param, ctx) -> tuple[str, ...]:
-        """Split at commas."""
-        return value if isinstance(value, tuple) else tuple(w for w in str(value).split(",") if w)
 
 
 class _Display:
