@@ -59,15 +59,16 @@ def _duration(seconds: float) -> str:
     return f"{s // 3600}:{s % 3600 // 60:02d}:{s % 60:02d}"
 
 
-def _resolve(profile, multi_dir, robot, overrides):
-    """Load the profile (default by robot and task) and apply the flags."""
+def _resolve(profile, multi_dir, robot, overrides, algo=None):
+    """Load the profile (default by robot, task and learner) and apply the flags."""
     from kicklab.profile import load_profile
 
     task = "multidir" if multi_dir else None
     if profile is None:
-        profile = DEFAULT_PROFILES[(robot or "naotoe", task or "straight")]
+        profile = ("genetic" if algo == "cmaes"
+                   else DEFAULT_PROFILES[(robot or "naotoe", task or "straight")])
     loaded = load_profile(profile)
-    return loaded.with_overrides(robot=robot, task=task, **overrides)
+    return loaded.with_overrides(robot=robot, task=task, algo=algo, **overrides)
 
 
 def _command_line() -> str:
@@ -87,11 +88,15 @@ def _command_line() -> str:
     return " ".join(parts)
 
 
-def _open_run(resume, profile, multi_dir, robot, name, runs_dir, overrides, settings, trust):
+def _open_run(resume, profile, multi_dir, robot, name, runs_dir, overrides, settings, trust,
+              algo=None):
+    from kicklab.cmaes import GeneticRun
     from kicklab.profile import RESUMABLE
-    from kicklab.runs import RunFolder
+    from kicklab.runs import RunFolder, run_folder
 
     command = _command_line()
+    if resume and algo:
+        raise KicklabError("--resume continues a run with its own learner; leave out --algo")
     if resume:
         given = {k: v for k, v in overrides.items() if v is not None}
         if any(k not in RESUMABLE for k in given) or profile or multi_dir or robot or name:
@@ -104,7 +109,7 @@ def _open_run(resume, profile, multi_dir, robot, name, runs_dir, overrides, sett
                                f"change {', '.join(RESUMABLE)}")
         from kicklab.training import check_budget_left
 
-        run = RunFolder.open(resume)
+        run = type(run_folder(resume)).open(resume)
         resumed = run.profile().with_overrides(**settings, **given)
         check_budget_left(run, resumed)
         if given or settings:
@@ -112,14 +117,20 @@ def _open_run(resume, profile, multi_dir, robot, name, runs_dir, overrides, sett
         run.record_command(command)
         return run
     given = {k: v for k, v in overrides.items() if v is not None}  # flags win over --set
-    resolved = _resolve(profile, multi_dir, robot, {**settings, **given})
+    resolved = _resolve(profile, multi_dir, robot, {**settings, **given}, algo)
     name = name or f"{resolved.name}-{time.strftime('%Y%m%d-%H%M%S')}"
-    return RunFolder.create(runs_dir, name, resolved, command, trust=trust)
+    folder = GeneticRun if resolved.algo == "cmaes" else RunFolder
+    return folder.create(runs_dir, name, resolved, command, trust=trust)
+
+
 
 
 @click.command()
 @click.option("--profile", "profile", metavar="P",
-              help="bundled profile name or a .toml path (default: by robot and task)")
+              help="bundled profile name or a .toml path (default: by robot, task and --algo)")
+@click.option("--algo", type=click.Choice(["ppo", "cmaes"]), default=None,
+              help="the learner: ppo (default) or cmaes, the genetic baseline (a keyframe "
+              "kick searched by CMA-ES; default profile 'genetic')")
 @multi_dir_option()
 @robot_option(None)
 @click.option("--envs", type=int, help="envs in the pool")
@@ -142,7 +153,7 @@ def _open_run(resume, profile, multi_dir, robot, name, runs_dir, overrides, sett
               "--resume the reward and optimiser values)")
 @click.option("--trust", is_flag=True, help="allow an --init kick file that needs unpickling "
               "(an SB3 .zip); only for files you trust")
-def command(profile, multi_dir, robot, envs, workers, steps, hours, seed, name, init, resume,
+def command(profile, algo, multi_dir, robot, envs, workers, steps, hours, seed, name, init, resume,
             backend, runs_dir, checkpoint_minutes, collect_during_update, settings,
             trust) -> None:
     """Train a kick with PPO; writes runs/NAME/ (profile, metrics, curve, checkpoints, kick)."""
@@ -154,7 +165,10 @@ def command(profile, multi_dir, robot, envs, workers, steps, hours, seed, name, 
     from kicklab.profile import parse_settings
 
     run = _open_run(resume, profile, multi_dir, robot, name, runs_dir, overrides,
-                    parse_settings(settings), trust)
+                    parse_settings(settings), trust, algo)
+    if run.profile().algo == "cmaes":
+        _train_genetic(run)
+        return
     from kicklab.training import train_run
 
     console = Console()
@@ -168,3 +182,45 @@ def command(profile, multi_dir, robot, envs, workers, steps, hours, seed, name, 
     what = "stopped" if result.interrupted else "finished"
     console.line()
     console.print(f"{what}: checkpoint and kick saved; kick file [bold]{run.kick_path}[/]")
+
+
+def _genetic_view(stats, eta: float, started: float, name: str, profile) -> Table:
+    table = Table(title=f"kicklab train --algo cmaes: {name}", show_header=False, min_width=48)
+    table.add_column("measure", style="bold")
+    table.add_column("value", justify="right")
+    table.add_row("search", f"{profile.popsize} candidates x {profile.cma_episodes} starts a "
+                  f"generation, {profile.workers} workers")
+    if stats is None:
+        table.add_row("status", "playing the first generation")
+    else:
+        rows = [("generations", f"{stats.update}"), ("evaluations", f"{stats.evaluations:,}"),
+                ("episodes", f"{stats.episodes:,}"),
+                ("episodes/s", f"{stats.episodes_per_s:.1f}"),
+                ("centre kick reward", f"{stats.mean_reward:.3f}"),
+                ("centre kick distance", f"{stats.mean_distance:.2f} m"),
+                ("centre kick falls per 100", f"{stats.falls_per_100:.1f}"),
+                ("best candidate so far", f"{stats.best_so_far:.3f}"),
+                ("step size (sigma)", f"{stats.sigma:.4f}"),
+                ("invalid per 100 (physics guard)", f"{stats.invalid_per_100:.1f}"),
+                ("ETA", _duration(eta))]
+        for k, v in rows:
+            table.add_row(k, v)
+    table.caption = (f"running {_duration(time.monotonic() - started)}; Ctrl-C ends the "
+                     "generation, saves and stops")
+    return table
+
+
+def _train_genetic(run) -> None:
+    from kicklab.cmaes import train_genetic
+
+    console, profile = Console(), run.profile()
+    started, name = time.monotonic(), run.path.name
+    with Live(Group(Spinner("dots"), _genetic_view(None, 0, started, name, profile)),
+              console=console, refresh_per_second=2, transient=False) as live:
+        def on_generation(stats, eta):
+            live.update(_genetic_view(stats, eta, started, name, profile))
+
+        _, stopped = train_genetic(run, on_generation)
+    console.line()
+    console.print(f"{'stopped' if stopped else 'finished'}: checkpoint and kick saved; kick "
+                  f"file [bold]{run.kick_path}[/]")

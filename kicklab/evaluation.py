@@ -307,6 +307,62 @@ def play_trials(trials: list[Trial], workers: int = 2, noise: float = 0.0,
     return TrialResults(list(trials), results, interrupted)
 
 
+class TrialPool:
+    """Worker processes kept across batches: a search plays one batch per generation, and
+    each pool start costs every worker its imports and env builds.  With one worker the
+    episodes run in this process.  Close it (or use it as a context manager)."""
+
+    def __init__(self, workers: int = 2, noise: float = 0.0) -> None:
+        if workers < 1:
+            raise ValueError("workers must be >= 1")
+        self.workers, self.noise = workers, noise
+        self._pool = None
+        self._player = Player(noise) if workers == 1 else None
+
+    def _results(self, trials: list[Trial]) -> Iterator[tuple[int, EpisodeResult]]:
+        if self._player is not None:
+            return ((i, self._player.play(t)) for i, t in enumerate(trials))
+        if self._pool is None:
+            self._pool = mp.get_context("forkserver").Pool(
+                self.workers, initializer=_init_worker, initargs=(self.noise,))
+        return self._pool.imap_unordered(_play_indexed, enumerate(trials), chunksize=1)
+
+    def play(self, trials: list[Trial],
+             on_result: Callable[[int, EpisodeResult], None] | None = None) -> TrialResults:
+        """Play one batch, as ``play_trials`` does; after a Ctrl-C (``interrupted``) the
+        workers are stopped and the next batch starts new ones."""
+        results: list[EpisodeResult | None] = [None] * len(trials)
+        done, interrupted = 0, False
+        try:
+            for index, result in self._results(list(trials)):
+                results[index] = result
+                done += 1
+                if on_result is not None:
+                    on_result(done, result)
+        except KeyboardInterrupt:
+            interrupted = True
+            self._stop_workers()
+        return TrialResults(list(trials), results, interrupted)
+
+    def _stop_workers(self) -> None:
+        if self._pool is not None:
+            self._pool.terminate()
+            self._pool.join()
+            self._pool = None
+
+    def close(self) -> None:
+        """Stop the workers (or release this process's envs)."""
+        self._stop_workers()
+        if self._player is not None:
+            self._player.close()
+
+    def __enter__(self) -> TrialPool:
+        return self
+
+    def __exit__(self, *exc) -> None:
+        self.close()
+
+
 def play_kicks(kicks: list[KickInfo], scenarios: list[Scenario], env_kwargs: Mapping | None = None,
                workers: int = 2, noise: float = 0.0,
                on_result: Callable[[int, EpisodeResult], None] | None = None

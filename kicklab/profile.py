@@ -27,8 +27,11 @@ from kicklab.paths import data_path
 from kicklab.pool import ACTING
 from kicklab.rewards import MULTIDIR_WEIGHTS, STRAIGHT_WEIGHTS
 from kicklab.robot import ROBOTS
-from kicklab.scenario import ScenarioParams
+from kicklab.scenario import KICK_CYCLES, ScenarioParams
 from kicklab.world import PhysicsSettings
+
+#: the learners ``kicklab train --algo`` offers
+ALGOS = ("ppo", "cmaes")
 
 
 @dataclass(frozen=True)
@@ -164,6 +167,20 @@ class Profile:
     default).  A narrower range is a curriculum: ``[-0.28, -0.2]`` trains mostly on the far
     starts a kick misses.  Evaluation (``kicklab eval``, the benchmarks) keeps the scenario's
     range, so a kick trained this way is still measured on every start."""
+
+    algo: str = "ppo"
+    """The learner: ``ppo`` (stable-baselines3) or ``cmaes`` (the genetic baseline: CMA-ES
+    over a keyframe kick's angles, speeds and durations, ``kicklab.genetic``)."""
+    popsize: int = 16
+    """CMA-ES: candidates per generation (at least 2)."""
+    sigma0: float = 0.2
+    """CMA-ES: the initial step size, in the unit cube each parameter is scaled to."""
+    cma_episodes: int = 4
+    """CMA-ES: episodes (random starts, the same for every candidate of a generation) that
+    score one candidate."""
+    keyframes: int = 4
+    """CMA-ES: keyframes of the kick (each a target angle and speed per leg joint and a
+    duration in cycles)."""
 
     def __post_init__(self) -> None:
         for f in fields(self):
@@ -334,6 +351,10 @@ _RULES: dict[str, tuple[Callable[[Any], bool], str]] = {
     "physics_substeps": _at_least(1), "start_state_uses": _at_least(1),
     "clone_episodes": _at_least(2), "clone_epochs": _at_least(1),
     "start_x": ((lambda v: -0.5 <= v[0] and v[1] <= -0.1), "must lie within -0.5..-0.1 m"),
+    "algo": _one_of(ALGOS),
+    "popsize": _at_least(2), "sigma0": ((lambda v: 0 < v <= 1), "must be in (0, 1]"),
+    "cma_episodes": _at_least(1),
+    "keyframes": ((lambda v: 1 <= v <= KICK_CYCLES), f"must be in 1..{KICK_CYCLES}"),
 }
 
 
@@ -341,6 +362,9 @@ def _check_together(p: Profile) -> None:
     """The rules that tie two fields together."""
     if p.workers > p.envs:
         raise KicklabError(f"workers must be <= envs ({p.envs}), got {p.workers}")
+    if p.algo == "cmaes" and (p.task != "straight" or p.residual):
+        raise KicklabError("algo cmaes learns a straight keyframe kick: task must be "
+                           "\"straight\" and residual false")
     if p.residual and not p.init:
         raise KicklabError("residual needs an init kick (--init, a keyframe or reach kick) "
                            "to add the policy's action to")

@@ -42,7 +42,8 @@ KICK = "kick.kick"
 KEPT_KICKS = "kicks"
 RUN_FILES = ("profile.toml", "command.txt", "seed")
 #: metrics.csv columns that hold counts (written back as integers)
-COUNT_COLUMNS = ("update", "steps", "episodes", "rollout_steps", "dropped_episodes", "restarts")
+COUNT_COLUMNS = ("update", "evaluations", "steps", "episodes", "rollout_steps", "dropped_episodes",
+                 "restarts")
 
 
 @dataclass
@@ -58,6 +59,10 @@ class Checkpoint:
 
 class RunFolder:
     """One training run's folder."""
+
+    checkpoint_file = CHECKPOINT  #: where the run's checkpoint lies, in the folder
+    kick_file = KICK  #: the run's kick file, in the folder
+    kept_pattern = "update-*.kick"  #: the kept checkpoint kicks, in ``kicks/``
 
     def __init__(self, path: str | Path) -> None:
         self.path = Path(path)
@@ -102,7 +107,7 @@ class RunFolder:
         missing = [f for f in RUN_FILES if not (run.path / f).is_file()]
         if missing:
             raise KicklabError(f"--resume {path}: not a kicklab run (missing {', '.join(missing)})")
-        if not (run.path / CHECKPOINT).is_file():
+        if not (run.path / cls.checkpoint_file).is_file():
             held = ", ".join(sorted(p.name for p in run.path.iterdir() if p.is_file()))
             raise KicklabError(f"--resume {path}: the run has no checkpoint yet, so there is "
                                f"nothing to resume (it holds {held}); to start afresh, remove "
@@ -145,7 +150,7 @@ class RunFolder:
     @property
     def kick_path(self) -> Path:
         """The run's kick file (written at every checkpoint and at the end)."""
-        return self.path / KICK
+        return self.path / self.kick_file
 
     # --- checkpoints ----------------------------------------------------------------------
     def latest_checkpoint(self) -> Checkpoint | None:
@@ -162,6 +167,11 @@ class RunFolder:
             intact = ", ".join(str(p) for p in self.intact_kicks()) or "none"
             raise KicklabError(f"checkpoint {path} is corrupt and cannot be resumed; intact "
                                f"kick files of the run: {intact}") from None
+
+    def spent(self) -> tuple[int, float] | None:
+        """(steps, wall seconds) of the last checkpoint, or None for a fresh run."""
+        ckpt = self.latest_checkpoint()
+        return None if ckpt is None else (ckpt.steps, ckpt.wall_s)
 
     def intact_kicks(self) -> list[Path]:
         """The run's kick files that load (``kick.kick``, then the kept ones)."""
@@ -235,8 +245,8 @@ class RunFolder:
     def kept_kicks(self) -> list[Path]:
         """The kept checkpoint kicks, oldest update first."""
         by_update = {}
-        for path in (self.path / KEPT_KICKS).glob("update-*.kick"):
-            number = path.stem.removeprefix("update-")
+        for path in (self.path / KEPT_KICKS).glob(self.kept_pattern):
+            number = path.name.split("-", 1)[1].split(".", 1)[0]
             if number.isdigit():
                 by_update[int(number)] = path
         return [by_update[u] for u in sorted(by_update)]
@@ -298,6 +308,17 @@ class RunFolder:
         if rows:
             atomic.write_with(self.path / "curve.png",
                               lambda tmp: training_curve(rows, tmp, title=self.path.name))
+
+
+def run_folder(path: str | Path) -> RunFolder:
+    """The run folder at ``path`` as its learner writes it: a CMA-ES run's
+    (``kicklab.cmaes.GeneticRun``) when its profile says ``algo = "cmaes"``, else PPO's."""
+    profile = Path(path) / "profile.toml"
+    if profile.is_file() and load_profile(str(profile)).algo == "cmaes":
+        from kicklab.cmaes import GeneticRun
+
+        return GeneticRun(path)
+    return RunFolder(path)
 
 
 def check_run_name(name: str) -> str:

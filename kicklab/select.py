@@ -20,7 +20,7 @@ from kicklab.errors import KicklabError
 from kicklab.evaluation import MONITOR_SEED, KickInfo, held_out, kick_info, play_kicks
 from kicklab.kickfile import read_kick_file
 from kicklab.kickstats import Summary, summarise
-from kicklab.runs import RunFolder
+from kicklab.runs import RunFolder, run_folder
 
 #: falls target per task, percent of kicks
 FALLS_TARGET = {"straight": 7.0, "multidir": 10.0}
@@ -40,10 +40,11 @@ def checkpoint_kicks(run: str | Path, last: int = 0) -> list[Path]:
     """The run's kept checkpoint kicks, oldest first (the last ``last`` if > 0)."""
     if not Path(run).is_dir():
         raise KicklabError(f"no run folder {run}")
-    kicks = RunFolder(run).kept_kicks()
+    kicks = run_folder(run).kept_kicks()
     kicks = kicks[-last:] if last > 0 else kicks
     if not kicks:
-        raise KicklabError(f"{run} keeps no checkpoint kicks (no kicks/update-*.kick)")
+        raise KicklabError(f"{run} keeps no checkpoint kicks (no kicks/update-*.kick or "
+                           "kicks/gen-*.toml)")
     return kicks
 
 
@@ -60,10 +61,19 @@ def default_max_falls(task: str) -> float:
 
 def _metrics(path: Path) -> tuple[int, float]:
     """(update, training hours) a trained kick file records; zeros for other kick files."""
+    if path.suffix == ".toml" and path.name.startswith("gen-"):  # a CMA-ES run's
+        return _generation_metrics(path)
     if path.suffix != ".kick":
         return 0, 0.0
     metrics = read_kick_file(path)[1].get("metrics", {})
     return int(metrics.get("update", 0)), float(metrics.get("wall_s", 0)) / 3600
+
+
+def _generation_metrics(path: Path) -> tuple[int, float]:
+    """(generation, training hours) of a CMA-ES run's kept kick, from the run's metrics."""
+    generation = int(path.name.split("-")[1].split(".")[0])
+    rows = [r for r in RunFolder(path.parent.parent).metrics() if r["update"] == generation]
+    return generation, (rows[0]["wall_s"] / 3600 if rows else 0.0)
 
 
 def score_checkpoints(kicks: Sequence[Path], n: int = 300, first_seed: int = MONITOR_SEED,

@@ -395,11 +395,11 @@ class Budget:
 def check_budget_left(run: RunFolder, profile: Profile) -> None:
     """A ``KicklabError`` if resuming ``run`` under ``profile`` would train nothing: its last
     checkpoint has spent the budget already."""
-    ckpt = run.latest_checkpoint()
+    spent = run.spent()
     budget = Budget(profile, 0, 0.0)
-    if ckpt is not None and budget.done(ckpt.steps, ckpt.wall_s):
+    if spent is not None and budget.done(*spent):
         raise KicklabError(f"--resume {run.path}: the run has spent its budget "
-                           f"({budget.describe(ckpt.steps, ckpt.wall_s)}); give a larger "
+                           f"({budget.describe(*spent)}); give a larger "
                            "--steps or --hours to go on")
 
 
