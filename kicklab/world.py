@@ -20,7 +20,7 @@ from kicklab.ball import (
     bullet_bounce_threshold,
 )
 from kicklab.bullet import c_stdout_silenced, connect, pybullet
-from kicklab.guard import PhysicsGuard
+from kicklab.guard import NEAR, PhysicsGuard
 from kicklab.motors import HingeMotors, JointStops
 from kicklab.paths import urdf_path
 from kicklab.robot import RobotSpec
@@ -208,8 +208,24 @@ class World:
             self._ball_step.after()
         self.time_cycles += 1
         percept = self.sensors.read()
-        self.guard.check(percept.joint_angles, self._ball_velocity(self.ball)[0])
+        self.guard.check(percept.joint_angles, self._ball_velocity(self.ball)[0],
+                         self.striking_speed())
         return percept
+
+    def striking_speed(self) -> float:
+        """The fastest robot point within ``guard.NEAR`` of the ball, m/s (0: none)."""
+        c, fastest = self.client, 0.0
+        for cp in c.getClosestPoints(self.robot, self.ball, NEAR):
+            link = cp[3]
+            if link < 0:
+                v, w = c.getBaseVelocity(self.robot)
+                com = c.getBasePositionAndOrientation(self.robot)[0]
+            else:
+                st = c.getLinkState(self.robot, link, computeLinkVelocity=1)
+                com, v, w = st[0], st[6], st[7]
+            r = np.asarray(cp[5]) - com
+            fastest = max(fastest, float(np.linalg.norm(np.asarray(v) + np.cross(w, r))))
+        return fastest
 
     # --- placement --------------------------------------------------------------------
     def beam(self, x: float, y: float, yaw_deg: float = 0.0,

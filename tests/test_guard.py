@@ -97,3 +97,47 @@ def test_a_plain_episode_is_valid():
     results = [run_episode(env, kick, seed) for seed in range(3)]
     env.close()
     assert all(r.invalid is None for r in results)
+
+
+@pytest.mark.parametrize("strike_before, strike_now, ball, caught", [
+    (1.0, 0.5, 5.0, True),    # 5 m/s from a 1 m/s strike: energy from nowhere
+    (0.0, 0.0, 8.0, True),    # a ball pushed out of a squeeze, nothing near it moving
+    (3.0, 2.0, 5.2, False),   # within 1.8 x 3 m/s plus the sampling slack
+    (0.0, 3.0, 5.9, False),   # the strike sampled at the end of the cycle counts too
+    (0.0, 0.0, 0.4, False),   # gains under 0.5 m/s in a cycle are not strikes (gravity)
+])
+def test_a_ball_faster_than_its_strike_is_caught(strike_before, strike_now, ball, caught):
+    """A ball that speeds up in a cycle to more than IMPACT_GAIN x the striking point's
+    speed (at this cycle's end or the last's) plus the slack marks the episode invalid."""
+    guard = PhysicsGuard(SPEC)
+    guard.check(_rest(), (0.0, 0.0, 0.0), strike_before)
+    guard.check(_rest(), (ball, 0.0, 0.0), strike_now)
+    assert (guard.reason is not None) == caught, guard.reason
+    if caught:
+        assert "struck at" in guard.reason
+
+
+def test_the_impact_rule_needs_a_sampled_strike():
+    """Without a striking speed (None) only the absolute ball bound applies."""
+    guard = PhysicsGuard(SPEC)
+    guard.check(_rest(), (0.0, 0.0, 0.0))
+    guard.check(_rest(), (8.0, 0.0, 0.0))
+    assert guard.reason is None
+
+
+def test_the_world_samples_the_striking_speed():
+    """A world's striking speed is positive once a kick's swing foot meets the ball."""
+    env = make_env("naotoe", "straight")
+    try:
+        world = env.unwrapped.world
+        obs, _ = env.reset(seed=3)
+        kick = load_kick("keyframe", "naotoe")
+        kick.reset(env.unwrapped.actions)
+        seen, done, cycle = [], False, 0
+        while not done:
+            obs, _, done, _, _ = env.step(kick.act(obs, cycle))
+            seen.append(world.striking_speed())
+            cycle += 1
+        assert max(seen) > 0.5
+    finally:
+        env.close()
