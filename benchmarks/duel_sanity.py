@@ -2,11 +2,13 @@
 
     python benchmarks/duel_sanity.py [--kick ppo] [--games 200] [--factor 0.5] [--workers 2]
 
-Two series from the kick's cached records (measured first if need be):
+Three series from the kick's cached records (measured first if need be):
 
+* the kick against itself, the two games of each pair on seeds of their own (unpaired: with a
+  shared seed a kick against itself plays the same game twice, mirrored) -- the game and the
+  test: expected, no significant difference;
 * the kick against itself, each team drawing from its own half of the records (even and odd
-  rows: two independent measurements of the same kick) -- expected: no significant
-  difference;
+  rows) -- how much the records' own sampling noise moves a duel;
 * the kick against ``cripple(records, factor)``, the same records with every ball
   displacement scaled by ``factor`` -- expected: the crippled kick loses significantly.
 
@@ -52,6 +54,10 @@ def main() -> None:
     even, odd = (replace(rec, table=rec.table[k::2]) for k in (0, 1))
     same = [kick_model(r, params, *extra) for r in (even, odd)]
     weak = [kick_model(r, params, *extra) for r in (rec, cripple(rec, args.factor))]
+    whole = [kick_model(rec, params, *extra)] * 2
+    print(line(f"{args.kick} vs {args.kick} (unpaired seeds)",
+               play_series(whole, args.games, 0, params, workers=args.workers,
+                           paired=False)[0]))
     print(line(f"{args.kick} (even records) vs {args.kick} (odd records)",
                play_series(same, args.games, 0, params, workers=args.workers)[0]))
     print(line(f"{args.kick} vs {args.kick} x {args.factor:g}",

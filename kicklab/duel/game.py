@@ -9,18 +9,22 @@ the ball; the team that kicked last pushed upfield) play two halves on the 30 x 
    restarting team goes (the others keep the free-kick distance).
 2. **Choice.**  Shoot (``SHOT_AIM`` of the way to the post away from the goalkeeper) when the
    goal is within the kick's median distance plus ``shot_margin``; else pass to the
-   team-mate furthest upfield that is ahead, in range and free; else dribble towards the
-   goal (up to ``dribble_m``, stopping where an opponent would meet the ball).  At a
-   restart the player kicks upfield into space instead of dribbling (of seven directions
-   within 45 deg of the goal's, the landing point furthest from the opponents).
-3. **Aim.**  A straight kick turns around the ball to face its target; a multi-directional
-   kick picks direction and distance within its trained band and turns only for what lies
-   outside it.
-4. **Line-up and contest.**  The ball leaves the foot after the turn, the kick's fine
+   team-mate furthest upfield that is ahead, in range and free; else kick upfield into space
+   (of seven directions within 45 deg of the goal's, the landing point furthest from the
+   opponents) if no opponent can reach the ball before the kick leaves the foot (always at
+   a restart: kick-off, kick-in, goal kick, corner); else dribble towards the goal (up to
+   ``dribble_m``, stopping where an opponent would meet the ball).
+3. **Aim.**  A straight kick turns around the ball to face its target (less the kick's mean
+   ball direction, which the team knows); a multi-directional kick picks direction and
+   distance within its trained band and turns only for what lies outside it.  The player
+   turns on its way to the ball (at ``approach_turn`` of its turning speed while walking),
+   so only the turn its approach did not cover is left at the ball.
+4. **Line-up and contest.**  The ball leaves the foot after the turn left, the kick's fine
    line-up time (from its kickable area) and its contact cycles.  If an opponent reaches
    the ball before that, the kick gets off with the chance of the share of the line-up
    done when it came; else the two duel: the winner (the first to arrive, more likely the
-   larger its head start) pushes the ball ``scramble_m`` upfield, the loser is held up.
+   larger its head start, for sure from ``duel_lead_s``) walks the ball ``scramble_m``
+   upfield and stays at it, the loser is held up.
 5. **Kick.**  A record of the kick is drawn (``KickModel.draw``) and turned into the field
    frame; the kicker is busy for the kick's cycles, plus the get-up time if it fell.
 6. **Roll.**  The ball rolls along a straight line with SimSpark's roll-out law
@@ -226,10 +230,7 @@ class Game:
         if ok.any():
             j = int(np.argmax(np.where(ok, s * mates[:, 0], -np.inf)))
             return mates[j].copy(), float(gap[j]), False
-        if self.restart is None:
-            return goal, 0.0, False  # dribble
-        return self.space(team, goal, model.shot_range - self.p.shot_margin), \
-            min(to_goal, model.shot_range), False
+        return goal, 0.0, False  # no shot, no pass
 
     def dribble(self, team: int, i: int, t_arr: float, goal: np.ndarray) -> None:
         """Walk the ball towards ``goal`` for up to ``dribble_m``, stopping where the nearest
@@ -279,24 +280,37 @@ class Game:
 
     def aim(self, team: int, i: int, model: KickModel, target: np.ndarray, dist: float
             ) -> tuple[float, tuple[float, float] | None, float]:
-        """(kick heading, desired (deg, m) or None, turning time s) towards ``target``."""
+        """(kick heading, desired (deg, m) or None, turning time s) towards ``target``: the
+        player turns around the ball while it walks to it (an omni walk curving onto the
+        kick's line), so only the turn its approach walk did not cover is left."""
         away = self.ball - self.pos[team, i]
-        approach = math.atan2(away[1], away[0]) if np.hypot(*away) > .05 else self.heading[team, i]
+        gap = float(np.hypot(*away))
+        approach = math.atan2(away[1], away[0]) if gap > .05 else self.heading[team, i]
         want = math.atan2(*(target - self.ball)[::-1])
         rel = math.degrees(_wrap(want - approach))
+        walk = gap / self.p.walk_speed
         if not model.multidir:
-            return want, None, abs(rel) / self.p.turn_speed_deg
+            return want - model.offset, None, self.turn_left(abs(rel), walk)
         c = float(np.clip(rel, *model.directions))
         desired = (c, float(np.clip(dist, *model.distances)))
-        return want - math.radians(c), desired, abs(rel - c) / self.p.turn_speed_deg
+        return want - math.radians(c), desired, self.turn_left(abs(rel - c), walk)
+
+    def turn_left(self, turn_deg: float, walk_s: float) -> float:
+        """Turning time left at the ball, s: a turn of ``turn_deg`` less what ``walk_s`` of
+        approach covered (``approach_turn`` of the turning speed while walking)."""
+        return max(0.0, turn_deg / self.p.turn_speed_deg - self.p.approach_turn * walk_s)
 
     def step(self) -> None:
         """Play from now to the next ball contact (or the end of the half)."""
         team, i, t_arr = self.possessor()
         model = self.models[self.kick_of[team, i]]
         target, dist, shot = self.choose(team, i, model)
-        if not shot and dist <= 0 and self.restart is None:
-            return self.dribble(team, i, t_arr, target)
+        if not shot and dist <= 0:  # no shot, no pass: kick upfield into space, or dribble
+            goal = np.array([self.sign(team) * self.p.field_x, 0.0])
+            target, dist = self.upfield(team, model)
+            if self.restart is None and self.opponent_at(team) < self.leave_time(
+                    team, i, model, t_arr, target, dist):
+                return self.dribble(team, i, t_arr, goal)
         heading, desired, turn_s = self.aim(team, i, model, target, dist)
         t_leave = t_arr + turn_s + model.align_s + self.p.contact_s
         if t_leave > self.half_end:
@@ -304,13 +318,31 @@ class Game:
             self.t = self.half_end
             return
         if self.restart is None:
-            t_opp = self.t + float(self.reach(self.ball)[1 - team].min())
+            t_opp = self.opponent_at(team)
             if self.rng.random() >= self.kick_chance(t_arr, t_opp, t_leave):
                 return self.scramble(team, i, max(t_arr, t_opp))
         self.restart = None
         self.advance(t_leave, self.ball)
         self.t = t_leave
         self.kick(team, i, model, heading, desired, shot)
+
+    def upfield(self, team: int, model: KickModel) -> tuple[np.ndarray, float]:
+        """(target, wanted distance) of a kick upfield into space (``space``)."""
+        goal = np.array([self.sign(team) * self.p.field_x, 0.0])
+        to_goal = float(np.hypot(*(goal - self.ball)))
+        return self.space(team, goal, model.shot_range - self.p.shot_margin), \
+            min(to_goal, model.shot_range)
+
+    def leave_time(self, team: int, i: int, model: KickModel, t_arr: float,
+                   target: np.ndarray, dist: float) -> float:
+        """When the ball would leave the foot of player ``i`` arriving at ``t_arr`` and
+        kicking towards ``target``, s."""
+        return t_arr + self.aim(team, i, model, target, dist)[2] + model.align_s \
+            + self.p.contact_s
+
+    def opponent_at(self, team: int) -> float:
+        """When the first of ``team``'s opponents can be at the ball, s."""
+        return self.t + float(self.reach(self.ball)[1 - team].min())
 
     @staticmethod
     def kick_chance(t_arr: float, t_opp: float, t_leave: float) -> float:
@@ -322,21 +354,25 @@ class Game:
 
     def scramble(self, team: int, i: int, when: float) -> None:
         """A contested ball at ``when``: the first to arrive (``team``'s player ``i``) wins the
-        duel with chance 1/2 + its head start / 2 s; the winner pushes the ball about a metre
-        upfield, the loser is held up for ``scramble_s``."""
+        duel with chance 1/2 + its head start / (2 ``duel_lead_s``); the winner walks the ball
+        about a metre upfield and stays at it, the loser is held up for twice ``scramble_s``."""
         p = self.p
         self.advance(when, self.ball)
         r = self.reach(self.ball)
         j = int(np.argmin(r[1 - team]))
         lead = float(r[1 - team, j] - r[team, i])
-        first_wins = self.rng.random() < min(1.0, 0.5 + max(lead, 0.0) / 2.0)
+        first_wins = self.rng.random() < min(1.0, 0.5 + max(lead, 0.0) / (2 * p.duel_lead_s))
         winner, loser = ((team, i), (1 - team, j)) if first_wins else ((1 - team, j), (team, i))
         angle = self.rng.uniform(-math.pi / 4, math.pi / 4)
-        push = p.scramble_m * self.sign(winner[0]) * np.array([math.cos(angle), math.sin(angle)])
-        self.ball = np.clip(self.ball + push, [-p.field_x + .1, -p.field_y + .1],
+        way = self.sign(winner[0]) * np.array([math.cos(angle), math.sin(angle)])
+        self.ball = np.clip(self.ball + p.scramble_m * way, [-p.field_x + .1, -p.field_y + .1],
                             [p.field_x - .1, p.field_y - .1])
+        self.pos[winner] = self.ball - CHASE_BEHIND * way
+        self.heading[winner] = math.atan2(way[1], way[0])
         self.busy[loser] = when + 2 * p.scramble_s
+        self.busy[winner] = when + p.scramble_s
         self.t = when + p.scramble_s
+        self.attacking = winner[0]
         self.result.contests += 1
 
     def kick(self, team: int, i: int, model: KickModel, heading: float,

@@ -31,6 +31,8 @@ class KickModel:
     shot_range: float  #: shoots when the goal is this close, m
     directions: tuple[float, float] = (0.0, 0.0)  #: trained desired directions, deg
     distances: tuple[float, float] = (0.0, 0.0)  #: trained desired distances, m
+    offset: float = 0.0  #: a straight kick's mean ball direction in its frame, rad (the
+    #: player aims that much to the other side, as teams calibrate their kicks)
 
     def draw(self, rng: np.random.Generator, desired: tuple[float, float] | None = None
              ) -> tuple[np.ndarray, bool]:
@@ -85,7 +87,15 @@ def kick_model(records: KickRecords, params: GameParams | None = None,
                          float(np.median(reach)) + params.shot_margin, directions, distances)
     return KickModel(records.kick, False, ends[ok], fell[ok], np.zeros((0, 2)), (),
                      params.align_s(records.area_cm2),
-                     float(np.median(reach)) + params.shot_margin)
+                     float(np.median(reach)) + params.shot_margin, offset=mean_direction(ends[ok]))
+
+
+def mean_direction(ends: np.ndarray) -> float:
+    """The mean direction of ball displacements (n, 2), rad (0 if none)."""
+    if len(ends) == 0:
+        return 0.0
+    a = np.arctan2(ends[:, 1], ends[:, 0])
+    return float(np.arctan2(np.sin(a).mean(), np.cos(a).mean()))
 
 
 def trained_band(ref: str) -> tuple[tuple[float, float], tuple[float, float]]:

@@ -4,7 +4,8 @@ Measured in kicklab's physics world (per kick, from its records): the kick outco
 and kickable area.  Taken from kicklab's task: the kick's cycles.  Taken from SimSpark
 (``shared/specs``): the field, goals, ball roll-out and the free-kick distance.  Modelled
 (chosen, typical of RoboCup 3D teams): walking, turning, line-up, get-up, strategy,
-interception and the goalkeeper.
+interception and the goalkeeper.  Calibrated (``benchmarks/duel_calibrate.py``, against the
+paper's goal rate): the contest rule's strength, the goalkeeper's reach and the shot margin.
 """
 
 from __future__ import annotations
@@ -37,6 +38,9 @@ class GameParams:
     roll_tau: float = 0.9415  #: ball speed decay time constant, s (SimSpark measured)
     walk_speed: float = 0.6  #: walking speed, m/s (modelled: NAO omni walks 0.5-0.7 m/s)
     turn_speed_deg: float = 90.0  #: turning around the ball to aim, deg/s (modelled)
+    approach_turn: float = 0.5  #: share of ``turn_speed_deg`` a player turns at while it
+    #: walks to the ball (curving onto the kick's line; the rest of the turn at the ball)
+    #: (modelled)
     react_s: float = 0.4  #: reaction before a player starts for a new ball point, s (modelled)
     align_ref_s: float = 1.0  #: fine line-up time into a kickable area of the training
     #: rectangle's size, s; it scales as sqrt(130 cm^2 / area) (modelled)
@@ -48,18 +52,21 @@ class GameParams:
     getup_s: float = 3.0  #: lying and getting up after a fall, s (modelled)
     body_radius: float = 0.2  #: a field player blocks a rolling ball this close, m (modelled)
     block_speed: float = 1.0  #: ... if the ball is this slow, m/s (modelled)
-    keeper_reach: float = 0.5  #: a goalkeeper stops a ball passing this close (a dive; it does
-    #: not walk to a kicked ball), m (modelled)
+    keeper_reach: float = 0.4  #: a goalkeeper stops a ball passing this close (a dive; it does
+    #: not walk to a kicked ball), m (calibrated: ``benchmarks/duel_calibrate.py``)
     scramble_m: float = 1.0  #: the winner of a duel for the ball pushes it this far, m
     #: (modelled)
+    duel_lead_s: float = 1.0  #: the first at a contested ball wins its duel with chance
+    #: 1/2 + head start / (2 x this): for sure with this head start, s (calibrated:
+    #: ``benchmarks/duel_calibrate.py``)
     scramble_s: float = 1.5  #: a duel lasts this long; its loser is held up twice as long,
     #: s (modelled)
     dribble_m: float = 3.0  #: a player with no shot or pass dribbles up to this far, m
     #: (modelled)
     dribble_speed: float = 0.4  #: walking with the ball, m/s (modelled)
     goal_pause_s: float = 3.0  #: from a goal to its kick-off, s (modelled)
-    shot_margin: float = 1.0  #: shoot when the goal is within the kick's median distance
-    #: plus this, m (strategy)
+    shot_margin: float = 2.0  #: shoot when the goal is within the kick's median distance
+    #: plus this, m (strategy; calibrated: ``benchmarks/duel_calibrate.py``)
 
     def __post_init__(self) -> None:
         from kicklab.errors import KicklabError

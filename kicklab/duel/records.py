@@ -185,11 +185,23 @@ class KickRecords:
 
 def cripple(records: KickRecords, factor: float) -> KickRecords:
     """A copy of ``records`` whose every ball displacement is scaled by ``factor`` (a
-    deliberately weakened kick for sanity checks: 0.5 = half distance, 0 = no kick)."""
+    deliberately weakened kick for sanity checks: 0.5 = half distance, 0 = no kick; a
+    factor > 1 stretches it)."""
     table = records.table.copy()
     table[:, 4:6] *= factor
     return replace(records, kick=f"{records.kick}*{factor:g}", table=table, cached=False,
                    notes=[*records.notes, f"displacements x {factor:g}"])
+
+
+def median_distance(records: KickRecords) -> float:
+    """The median ball distance of the kickable records, m."""
+    return float(np.median(np.hypot(*records.ends[records.kickable()].T)))
+
+
+def stretch_to(records: KickRecords, median_m: float) -> KickRecords:
+    """``cripple`` by the factor that moves the kickable records' median distance to
+    ``median_m`` (a factor > 1 stretches: a stand-in for a longer kick of the same shape)."""
+    return cripple(records, median_m / median_distance(records))
 
 
 # --- measuring ---------------------------------------------------------------------------

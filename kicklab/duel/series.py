@@ -67,9 +67,11 @@ def play_duel_game(seed: int, game: int, models: Sequence[KickModel], params: Ga
                     r.contests)
 
 
-def schedule(games: int, seed: int = 0) -> list[tuple[int, int]]:
-    """The (seed, game) of the first ``games`` games of a series (pairs in turn)."""
-    return [(seed * SEED_STRIDE + k // 2, k % 2) for k in range(games)]
+def schedule(games: int, seed: int = 0, paired: bool = True) -> list[tuple[int, int]]:
+    """The (seed, game) of the first ``games`` games of a series (pairs in turn); unpaired,
+    each game of a pair has a seed of its own (no common random stream: a kick against
+    itself then plays two different games)."""
+    return [(seed * SEED_STRIDE + (k // 2 if paired else k), k % 2) for k in range(games)]
 
 
 _SETUP: tuple | None = None
@@ -104,12 +106,13 @@ def _pool(jobs, models, params, a_players, workers: int) -> Iterator[DuelGame]:
 
 def play_series(models: Sequence[KickModel], games: int, seed: int = 0,
                 params: GameParams | None = None, a_players: int | None = None,
-                workers: int = 2, on_game: Callable[[DuelGame], None] | None = None
-                ) -> tuple[list[DuelGame], bool]:
+                workers: int = 2, on_game: Callable[[DuelGame], None] | None = None,
+                paired: bool = True) -> tuple[list[DuelGame], bool]:
     """(the games played, interrupted) of a series of ``games`` games, in schedule order;
-    ``on_game`` hears each.  One worker (or few games) plays in this process."""
+    ``on_game`` hears each.  One worker (or few games) plays in this process.  ``paired``:
+    the two games of a pair share their seed (``schedule``)."""
     params = params or GameParams()
-    jobs = schedule(games, seed)
+    jobs = schedule(games, seed, paired)
     play = (_here(jobs, models, params, a_players) if workers == 1 or games < 8
             else _pool(jobs, models, params, a_players, workers))
     out: list[DuelGame] = []
