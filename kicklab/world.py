@@ -213,8 +213,14 @@ class World:
         return percept
 
     def striking_speed(self) -> float:
-        """The fastest robot point within ``guard.NEAR`` of the ball, m/s (0: none)."""
+        """The fastest robot point within ``guard.NEAR`` of the ball, m/s (0: none).  The
+        broadphase first: a robot without a link in the ball's box grown by ``NEAR`` has no
+        point that near, and most cycles end there."""
         c, fastest = self.client, 0.0
+        lo, hi = c.getAABB(self.ball)
+        near = c.getOverlappingObjects([v - NEAR for v in lo], [v + NEAR for v in hi]) or ()
+        if not any(body == self.robot for body, _ in near):
+            return 0.0
         for cp in c.getClosestPoints(self.robot, self.ball, NEAR):
             link = cp[3]
             if link < 0:
