@@ -20,6 +20,7 @@ KICKS = 200
 #: errors), recorded falls %).  These kicks were learned in world 1 and have not
 #: been re-learned yet; the figures guard against unnoticed changes, not for quality.
 RECORDED = {
+    "genetic": (6.53, 0.4, 3.0),
     "ppo": (3.71, 0.25, 4.5),
     "ppo-left": (3.71, 0.25, 4.5),
     "ppo-nao": (0.51, 0.25, 28.0),
