@@ -156,7 +156,8 @@ def _open_run(resume, profile, multi_dir, robot, name, runs_dir, overrides, sett
 def command(profile, algo, multi_dir, robot, envs, workers, steps, hours, seed, name, init, resume,
             backend, runs_dir, checkpoint_minutes, collect_during_update, settings,
             trust) -> None:
-    """Train a kick with PPO; writes runs/NAME/ (profile, metrics, curve, checkpoints, kick)."""
+    """Train a kick with PPO, or with --algo cmaes the genetic baseline (CMA-ES over a keyframe
+    kick); writes runs/NAME/ (profile, metrics, curve, checkpoints, kick)."""
     if seed is not None and seed < 0:
         raise KicklabError(f"--seed must be >= 0, got {seed}")
     overrides = {"envs": envs, "workers": workers, "steps": steps, "hours": hours, "seed": seed,
