@@ -35,7 +35,7 @@ from kicklab import atomic
 from kicklab.errors import KicklabError
 from kicklab.evaluation import KickInfo, Scenario, Trial, TrialPool
 from kicklab.genetic import Genome
-from kicklab.profile import Profile, load_profile
+from kicklab.profile import Profile
 from kicklab.runs import RunFolder
 from kicklab.scenario import KICK_CYCLES
 from kicklab.training import Budget, stop_requests
@@ -292,14 +292,6 @@ def start_vector(profile: Profile, genome: Genome, log: logging.Logger | None) -
     return x0
 
 
-def open_genetic_run(path: str | Path) -> GeneticRun:
-    """An existing CMA-ES run folder with a checkpoint."""
-    run = GeneticRun.open(path)
-    if run.profile().algo != "cmaes":
-        raise KicklabError(f"--resume {path}: a PPO run (algo {run.profile().algo})")
-    return run
-
-
 @dataclass
 class Trainer:
     """The state a CMA-ES run carries from generation to generation."""
@@ -411,10 +403,3 @@ def _clear(folder: Path) -> None:
         folder.rmdir()
     except OSError:
         pass
-
-
-def is_genetic(profile_ref: str | None, algo: str | None) -> bool:
-    """Whether ``kicklab train`` runs CMA-ES: ``--algo cmaes``, or a profile that says so."""
-    if algo:
-        return algo == "cmaes"
-    return bool(profile_ref) and load_profile(profile_ref).algo == "cmaes"

@@ -260,30 +260,6 @@ def _play_indexed(job: tuple[int, Trial]) -> tuple[int, EpisodeResult]:
     return index, _PLAYER.play(trial)
 
 
-def _play_here(trials: list[Trial], noise: float) -> Iterator[tuple[int, EpisodeResult]]:
-    player = Player(noise)
-    try:
-        for i, t in enumerate(trials):
-            yield i, player.play(t)
-    finally:
-        player.close()
-
-
-def _play_pool(trials: list[Trial], noise: float,
-               workers: int) -> Iterator[tuple[int, EpisodeResult]]:
-    # a kick that does not load raises in the worker's first episode, and imap re-raises
-    # it here (building nothing in the initializer: a pool whose initializer raises would
-    # restart its workers for ever)
-    pool = mp.get_context("forkserver").Pool(workers, initializer=_init_worker,
-                                              initargs=(noise,))
-    try:
-        yield from pool.imap_unordered(_play_indexed, enumerate(trials), chunksize=1)
-        pool.close()
-    finally:
-        pool.terminate()
-        pool.join()
-
-
 def play_trials(trials: list[Trial], workers: int = 2, noise: float = 0.0,
                 on_result: Callable[[int, EpisodeResult], None] | None = None) -> TrialResults:
     """Play every trial; ``on_result(done, result)`` after each episode.
@@ -292,19 +268,8 @@ def play_trials(trials: list[Trial], workers: int = 2, noise: float = 0.0,
     what was played so far, ``interrupted`` set."""
     if workers < 1:
         raise ValueError("workers must be >= 1")
-    results: list[EpisodeResult | None] = [None] * len(trials)
-    play = (_play_here(trials, noise) if workers == 1 or len(trials) <= 1
-            else _play_pool(trials, noise, workers))
-    done, interrupted = 0, False
-    try:
-        for index, result in play:
-            results[index] = result
-            done += 1
-            if on_result is not None:
-                on_result(done, result)
-    except KeyboardInterrupt:
-        interrupted = True
-    return TrialResults(list(trials), results, interrupted)
+    with TrialPool(1 if len(trials) <= 1 else workers, noise) as pool:
+        return pool.play(trials, on_result)
 
 
 class TrialPool:
