@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import re
+from pathlib import Path
 
 import numpy as np
 import pytest
@@ -26,6 +27,10 @@ from kicklab.kicks.carried import (
 from kicklab.kicks.policy import build_actor
 from kicklab.layout import obs_fields
 from kicklab.robot import WORLD_VERSION, get_robot
+
+#: the NAO kick bundled as ppo-nao until 2026-12-24: a plain (not residual) policy learned in
+#: world 1
+NAO_WORLD1 = Path(__file__).parent / "data" / "kicks" / "nao-world1.kick"
 
 
 @pytest.fixture(scope="module")
@@ -150,7 +155,7 @@ def test_carried_weights_start_a_run_where_the_kick_was():
     """A world-1 network re-expressed for this world: its value is the same on the carried
     observation (leg rolls and left arm), every action but the carried angles is the same,
     and those are negated and scaled (exactly so for a weight shift onto the left leg)."""
-    tensors, meta = read_kick_file(bundled_kicks()["ppo-nao"])
+    tensors, meta = read_kick_file(NAO_WORLD1)
     cols, legs = carried_columns(meta["robot"], changed_joints(1))
     new = carry_weights(tensors, meta["robot"])
     obs = np.random.default_rng(1).normal(size=tensors["obs_rms.mean"].shape[0])

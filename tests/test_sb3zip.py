@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import io
 import zipfile
+from pathlib import Path
 
 import gymnasium as gym
 import numpy as np
@@ -18,6 +19,10 @@ from kicklab.kicks import bundled_kicks, load_kick
 from kicklab.kicks.policy import PolicyKick
 from kicklab.kicks.residual import own_tensors
 from kicklab.sb3zip import write_sb3_zip
+
+#: the NAO kick bundled as ppo-nao until 2026-12-24: a plain (not residual) policy learned in
+#: world 1
+NAO_WORLD1 = Path(__file__).parent / "data" / "kicks" / "nao-world1.kick"
 
 
 class _Spaces(gym.Env):
@@ -75,7 +80,7 @@ def test_exported_kick_plays_like_its_kick_file(tmp_path, env, observations):
 def test_exported_zip_loads_in_sb3(tmp_path, observations):
     """stable_baselines3.PPO.load reads an exported zip: the same policy tensors, and predict
     on normalised observations gives the kick's action."""
-    source = bundled_kicks()["ppo-nao"]
+    source = NAO_WORLD1
     out = tmp_path / "nao.zip"
     write_sb3_zip(source, out)
     model = PPO.load(out, device="cpu")
@@ -159,7 +164,7 @@ def test_pickled_objects_need_trust(tmp_path):
 def test_exported_zip_holds_kicklab_members(tmp_path):
     """An exported zip has SB3's members plus kicklab.json and kicklab.safetensors."""
     out = tmp_path / "k.zip"
-    write_sb3_zip(bundled_kicks()["ppo-nao"], out)
+    write_sb3_zip(NAO_WORLD1, out)
     names = set(zipfile.ZipFile(out).namelist())
     assert {"data", "policy.pth", "_stable_baselines3_version", "kicklab.json",
             "kicklab.safetensors"} <= names
