@@ -33,7 +33,9 @@ from kicklab.warmstart import check_init
 
 N_FEATURES = len(feature_columns("naotoe"))
 ROOT = Path(__file__).resolve().parents[1]
-#: the kick the bundled ppo-multidir calibrates (update 147 of trained/ppo-multidir-8)
+#: the calibrated multi-directional kick bundled as ppo-multidir until 2026-12-24 (world 1),
+#: kept with its run, and the kick it calibrates (update 147 of trained/ppo-multidir-8)
+CALIBRATED = ROOT / "trained/ppo-multidir-8/calibrated.kick"
 UNCALIBRATED = ROOT / "trained/ppo-multidir-8/kicks/update-00147.kick"
 
 
@@ -160,11 +162,12 @@ def test_calibrated_file_loads_as_a_calibrated_kick_with_its_model(calibrated_fi
     assert kick.meta["task"] == "multidir"
 
 
-def test_bundled_multidir_kick_calibrates_a_kick_that_ships():
-    """The bundled ppo-multidir is calibrated, and the kick it calibrates is in the repo."""
-    kick = load_kick("ppo-multidir", "naotoe")
+def test_the_kept_calibrated_kick_calibrates_a_kick_that_ships():
+    """The world-1 calibrated kick kept with its run loads calibrated, and the kick it
+    calibrates is in the repo."""
+    kick = load_kick(str(CALIBRATED), "naotoe")
     assert isinstance(unwrap(kick), CalibratedKick)
-    _, meta = read_kick_file(ROOT / "kicklab/kicks/ppo-multidir.kick")
+    _, meta = read_kick_file(CALIBRATED)
     assert (ROOT / meta["calibration"]["from"]) == UNCALIBRATED and UNCALIBRATED.exists()
     info = meta["calibration"]
     assert len(kick.model.commands) == info["samples"] // info["seeds"]
@@ -220,7 +223,7 @@ def test_sample_commands_plays_each_command_on_the_same_start():
 def test_sampling_a_calibrated_kick_is_an_error():
     """A calibrated kick would override the sampled commands: sampling it is refused."""
     with pytest.raises(KicklabError, match="calibrated already"):
-        sample_commands(None, load_kick("ppo-multidir"), [1], [(0.0, 5.0)])
+        sample_commands(None, load_kick(str(CALIBRATED)), [1], [(0.0, 5.0)])
 
 
 def test_samples_round_trip_through_npz(tmp_path):

@@ -14,12 +14,13 @@ from kicklab.kicks.calibrated import CommandSamples
 from tests.commands.checks import assert_one_line_error
 
 ROOT = Path(__file__).resolve().parents[2]
-#: the kick the bundled ppo-multidir calibrates
+#: a multi-directional kick, and the calibrated kick made from it (bundled until 2026-12-24)
 UNCALIBRATED = ROOT / "trained/ppo-multidir-8/kicks/update-00147.kick"
+CALIBRATED = ROOT / "trained/ppo-multidir-8/calibrated.kick"
 
 
 @pytest.mark.parametrize("kick, why", [("ppo", "ppo is not a multi-directional kick"),
-                                       ("ppo-multidir", "ppo-multidir is calibrated already"),
+                                       (str(CALIBRATED), "calibrated.kick is calibrated already"),
                                        ("nonesuch", "unknown kick 'nonesuch'")])
 def test_bad_kicks_are_refused_before_sampling(runner, tmp_path, kick, why):
     """A straight, calibrated or unknown kick: one line, exit 2, nothing written."""
