@@ -17,8 +17,8 @@ KICKS = 200
 
 #: kick -> (recorded mean over the first 200 held-out kicks in world 3 (2026-12-23, BENCHMARKS.md
 #: and README's tables): distance m (straight) or reward (multidir), tolerance (about 3 standard
-#: errors), recorded falls %); ppo, ppo-left, ppo-nao and
-#: ppo-multidir re-measured 2026-12-24.  The figures guard
+#: errors), recorded falls %); every trained kick
+#: re-measured 2026-12-24, after it was re-made in world 3.  The figures guard
 #: against unnoticed changes, not for quality.
 RECORDED = {
     "genetic": (6.53, 0.4, 3.0),
@@ -26,7 +26,7 @@ RECORDED = {
     "ppo-left": (6.37, 0.35, 1.0),
     "ppo-nao": (3.70, 0.1, 9.5),
     "ppo-multidir": (52.5, 6.0, 0.5),
-    "ppo-nao-multidir": (-0.05, 5.0, 69.5),
+    "ppo-nao-multidir": (52.0, 4.0, 0.0),
 }
 
 
