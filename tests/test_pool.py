@@ -407,7 +407,8 @@ def test_a_residual_init_kick_reads_as_one():
 
     root = Path(__file__).resolve().parents[1]
     residual = Profile(name="t", init=str(root / "kicklab/kicks/ppo.kick"))
-    plain = Profile(name="t", robot="nao", init=str(root / "kicklab/kicks/ppo-nao.kick"))
+    # the NAO kick bundled until 2026-12-24: a plain (not residual) trained kick
+    plain = Profile(name="t", robot="nao", init=str(root / "tests/data/kicks/nao-world1.kick"))
     assert "base" in check_init(residual)[1]
     assert "base" not in check_init(plain)[1]
 
