@@ -111,12 +111,18 @@ def test_corrupt_kick_file(runner, tmp_path):
     assert_one_line_error(runner.invoke(cli, ["eval", "bad.kick"]), "bad.kick")
 
 
+def _default_sigint() -> None:
+    # a suite started in the background (`cmd &` in a script) inherits SIGINT ignored, and
+    # so would the child: give it the default disposition a terminal's Ctrl-C meets
+    signal.signal(signal.SIGINT, signal.SIG_DFL)
+
+
 def test_ctrl_c_writes_what_was_played(tmp_path):
     """SIGINT while playing: exit 0, the outputs written, summary.json marked interrupted."""
     proc = subprocess.Popen([sys.executable, "-m", "kicklab.cli", "eval", "keyframe",
                              "--kicks", "500", "--workers", "1", "--out", "o"],
                             cwd=tmp_path, stdout=subprocess.PIPE, stderr=subprocess.PIPE,
-                            text=True)
+                            text=True, preexec_fn=_default_sigint)
     try:
         line = proc.stderr.readline()  # "playing ..." once the episodes start
         assert line.startswith("playing"), line
