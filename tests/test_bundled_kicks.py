@@ -15,11 +15,10 @@ from kicklab.evaluation import EngineSettings, evaluate, held_out, kick_info
 
 KICKS = 200
 
-#: kick -> (recorded mean over the first 200 held-out kicks in world 3 (2026-12-23, BENCHMARKS.md
-#: and README's tables): distance m (straight) or reward (multidir), tolerance (about 3 standard
-#: errors), recorded falls %); every trained kick
-#: re-measured 2026-12-24, after it was re-made in world 3.  The figures guard
-#: against unnoticed changes, not for quality.
+#: kick -> (recorded mean over the first 200 held-out kicks in world 3 (2026-12-24, after the
+#: trained kicks were re-made there; BENCHMARKS.md and README's tables): distance m (straight)
+#: or reward (multidir), tolerance (about 3 standard errors), recorded falls %).  The figures
+#: guard against unnoticed changes, not for quality.
 RECORDED = {
     "genetic": (6.53, 0.4, 3.0),
     "ppo": (6.37, 0.35, 1.0),

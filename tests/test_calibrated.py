@@ -4,7 +4,6 @@ kick plays its inner kick with the picked command, and the model travels in the 
 from __future__ import annotations
 
 import math
-from pathlib import Path
 
 import numpy as np
 import pytest
@@ -30,13 +29,9 @@ from kicklab.layout import task_columns
 from kicklab.profile import Profile
 from kicklab.robot import get_robot
 from kicklab.warmstart import check_init
+from tests.kickfiles import CALIBRATED, ROOT, UNCALIBRATED
 
 N_FEATURES = len(feature_columns("naotoe"))
-ROOT = Path(__file__).resolve().parents[1]
-#: the calibrated multi-directional kick bundled as ppo-multidir until 2026-12-24 (world 1),
-#: kept with its run, and the kick it calibrates (update 147 of trained/ppo-multidir-8)
-CALIBRATED = ROOT / "trained/ppo-multidir-8/calibrated.kick"
-UNCALIBRATED = ROOT / "trained/ppo-multidir-8/kicks/update-00147.kick"
 
 
 def exact_model(commands, falls=None) -> CommandModel:

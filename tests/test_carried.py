@@ -3,7 +3,6 @@
 from __future__ import annotations
 
 import re
-from pathlib import Path
 
 import numpy as np
 import pytest
@@ -27,10 +26,7 @@ from kicklab.kicks.carried import (
 from kicklab.kicks.policy import build_actor
 from kicklab.layout import obs_fields
 from kicklab.robot import WORLD_VERSION, get_robot
-
-#: the NAO kick bundled as ppo-nao until 2026-12-24: a plain (not residual) policy learned in
-#: world 1
-NAO_WORLD1 = Path(__file__).parent / "data" / "kicks" / "nao-world1.kick"
+from tests.kickfiles import NAO_WORLD1
 
 
 @pytest.fixture(scope="module")

@@ -404,11 +404,11 @@ def test_a_residual_init_kick_reads_as_one():
     benchmark can refuse it, and names none for a plain trained kick."""
     from kicklab.profile import Profile
     from kicklab.warmstart import check_init
+    from tests.kickfiles import NAO_WORLD1
 
     root = Path(__file__).resolve().parents[1]
     residual = Profile(name="t", init=str(root / "kicklab/kicks/ppo.kick"))
-    # the NAO kick bundled until 2026-12-24: a plain (not residual) trained kick
-    plain = Profile(name="t", robot="nao", init=str(root / "tests/data/kicks/nao-world1.kick"))
+    plain = Profile(name="t", robot="nao", init=str(NAO_WORLD1))
     assert "base" in check_init(residual)[1]
     assert "base" not in check_init(plain)[1]
 

@@ -4,7 +4,6 @@ from __future__ import annotations
 
 import io
 import zipfile
-from pathlib import Path
 
 import gymnasium as gym
 import numpy as np
@@ -19,10 +18,7 @@ from kicklab.kicks import bundled_kicks, load_kick
 from kicklab.kicks.policy import PolicyKick
 from kicklab.kicks.residual import own_tensors
 from kicklab.sb3zip import write_sb3_zip
-
-#: the NAO kick bundled as ppo-nao until 2026-12-24: a plain (not residual) policy learned in
-#: world 1
-NAO_WORLD1 = Path(__file__).parent / "data" / "kicks" / "nao-world1.kick"
+from tests.kickfiles import NAO_WORLD1
 
 
 class _Spaces(gym.Env):

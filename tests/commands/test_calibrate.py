@@ -2,8 +2,6 @@
 
 from __future__ import annotations
 
-from pathlib import Path
-
 import numpy as np
 import pytest
 
@@ -12,11 +10,7 @@ from kicklab.kickfile import read_kick_file
 from kicklab.kicks import load_kick
 from kicklab.kicks.calibrated import CommandSamples
 from tests.commands.checks import assert_one_line_error
-
-ROOT = Path(__file__).resolve().parents[2]
-#: a multi-directional kick, and the calibrated kick made from it (bundled until 2026-12-24)
-UNCALIBRATED = ROOT / "trained/ppo-multidir-8/kicks/update-00147.kick"
-CALIBRATED = ROOT / "trained/ppo-multidir-8/calibrated.kick"
+from tests.kickfiles import CALIBRATED, UNCALIBRATED
 
 
 @pytest.mark.parametrize("kick, why", [("ppo", "ppo is not a multi-directional kick"),
